@@ -1,0 +1,11 @@
+# The closed-loop library (world + vehicle + sensor + controller + run outputs),
+# driven by tests directly, and the thin `wallflow` command line over it.
+file(GLOB loop_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/loop/*.cpp)
+wallflow_library(loop SOURCES ${loop_sources}
+  PUBLIC_DEPS wallflow::control wallflow::vision wallflow::render wallflow::worlds
+              nlohmann_json::nlohmann_json fmt::fmt yaml-cpp
+  PRIVATE_DEPS TBB::tbb)
+
+file(GLOB cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(wallflow main.cpp ${cmd_sources})
+target_link_libraries(wallflow PRIVATE wallflow::loop CLI11::CLI11 wallflow_warnings)

@@ -1,0 +1,72 @@
+#pragma once
+/// \file
+/// An Embree scene over a world's meshes: ray casting, clearance, collision.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "render/mesh.h"
+
+namespace wallflow::render {
+
+/// The first surface a ray meets.
+struct Hit {
+  float range_m = 0.0f;         ///< Distance along the unit ray direction.
+  unsigned mesh = 0;            ///< Index of the mesh (= Embree geometry id).
+  unsigned triangle = 0;        ///< Triangle index within the mesh.
+  float bary_u = 0.0f;          ///< Embree barycentrics: p = (1-u-v) p0 + u p1 + v p2.
+  float bary_v = 0.0f;
+  Eigen::Vector3f normal_W{0, 0, 1};  ///< Unnormalised geometric normal.
+};
+
+/// Owns an Embree device and committed scene built from meshes (copied in).
+/// Move-only. All query functions are const and safe to call from many threads.
+class Scene {
+ public:
+  /// Throws std::runtime_error if a mesh has an out-of-range index or a
+  /// non-finite vertex (naming the mesh), or if Embree fails.
+  Scene(std::vector<Mesh> meshes, std::vector<Material> materials);
+  ~Scene();
+  Scene(Scene&&) noexcept;
+  Scene& operator=(Scene&&) noexcept;
+  Scene(const Scene&) = delete;
+  Scene& operator=(const Scene&) = delete;
+
+  const std::vector<Mesh>& meshes() const;
+  const std::vector<Material>& materials() const;
+  const Material& material_of(unsigned mesh) const;
+
+  /// Axis-aligned bounds of all vertices, world frame.
+  Eigen::AlignedBox3d bounds_W() const;
+
+  /// Closest hit along origin_W + t dir_W, t in (0, max_range_m]; dir_W unit.
+  std::optional<Hit> Intersect(const Eigen::Vector3d& origin_W, const Eigen::Vector3d& dir_W,
+                               double max_range_m = 1e30) const;
+
+  /// Ranges for many unit rays from one origin (ray packets inside).
+  /// ranges_m[i] = +inf where ray i escapes. Sizes must match.
+  void Ranges(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3f> dirs_W,
+              std::span<float> ranges_m) const;
+
+  /// Full hits for many rays (origins may differ); for the renderer.
+  void IntersectMany(std::span<const Eigen::Vector3f> origins_W,
+                     std::span<const Eigen::Vector3f> dirs_W,
+                     std::span<std::optional<Hit>> hits) const;
+
+  /// Distance from p_W to the nearest surface point, or +inf if nothing lies
+  /// within max_radius_m (Embree point query).
+  double Clearance(const Eigen::Vector3d& p_W, double max_radius_m = 1e30) const;
+
+  /// Occluded test for a segment (shadow-ray style).
+  bool SegmentBlocked(const Eigen::Vector3d& a_W, const Eigen::Vector3d& b_W) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace wallflow::render

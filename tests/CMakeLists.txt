@@ -1,0 +1,32 @@
+# One GoogleTest executable per *_test.cpp; the folder names the library it tests.
+# Files named *_e2e_test.cpp drive the `wallflow` binary and carry the label e2e;
+# *_slow_test.cpp carry the label slow (left out of the sanitizer run).
+set(area_libs
+  control wallflow::control
+  vision  wallflow::vision
+  render  wallflow::render
+  worlds  wallflow::worlds
+  apps    wallflow::loop)
+list(LENGTH area_libs n)
+math(EXPR last "${n} - 1")
+foreach(i RANGE 0 ${last} 2)
+  math(EXPR j "${i} + 1")
+  list(GET area_libs ${i} area)
+  list(GET area_libs ${j} lib)
+  file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
+  foreach(src ${tests})
+    get_filename_component(name ${src} NAME_WE)
+    set(labels unit)
+    if(name MATCHES "_e2e_test$")
+      set(labels e2e)
+    elseif(name MATCHES "_slow_test$")
+      set(labels slow)
+    endif()
+    wallflow_test(${area}_${name} SOURCES ${src} LIBS ${lib} GTest::gmock LABELS ${labels})
+    if(labels STREQUAL "e2e")
+      add_dependencies(${area}_${name} wallflow)
+      target_compile_definitions(${area}_${name} PRIVATE
+        WALLFLOW_EXE="$<TARGET_FILE:wallflow>")
+    endif()
+  endforeach()
+endforeach()

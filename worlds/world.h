@@ -1,0 +1,42 @@
+#pragma once
+/// \file
+/// A world: meshes, materials and what a user needs to fly in it.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "render/mesh.h"
+
+namespace wallflow::worlds {
+
+/// A suggested start for the vehicle.
+struct StartPose {
+  Eigen::Vector3d p_WB{0, 0, 1};
+  double yaw_rad = 0.0;
+};
+
+struct World {
+  std::string name;                          ///< Built-in name or file path.
+  std::vector<render::Mesh> meshes;
+  std::vector<render::Material> materials;
+  StartPose start;
+  bool is_3d = false;                        ///< Terrain/canyon/plane: meant for --controller 3d.
+};
+
+/// Names of the built-in worlds, for --help and error messages.
+std::vector<std::string> BuiltinWorldNames();
+
+/// A built-in world generated in code. Throws std::invalid_argument naming the
+/// unknown name and listing the known ones.
+World MakeBuiltinWorld(const std::string& name);
+
+struct LoadOptions {
+  bool allow_missing_textures = false;  ///< Render missing textures flat, with a warning.
+};
+
+/// --world NAME|FILE: a built-in name, a mesh file assimp reads, or a YAML scene
+/// (.yaml/.yml). Throws std::runtime_error with a one-line message naming the file.
+World LoadWorld(const std::string& name_or_path, const LoadOptions& options = {});
+
+}  // namespace wallflow::worlds
