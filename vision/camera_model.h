@@ -17,6 +17,7 @@
 /// +x_C, columns to the right look right, the top row looks up.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <optional>
 #include <string>
@@ -25,7 +26,8 @@ namespace wallflow::vision {
 
 enum class Projection {
   kEquirect,      ///< equirect:WxH, full sphere.
-  kCylinder,      ///< cylinder:WxH:VFOV, 360 degrees around; rows linear in tan(beta).
+  kCylinder,      ///< cylinder:WxH:VFOV, 360 degrees around; rows linear in tan(beta):
+                  ///< v = H/2 - f tan(beta), f = (H/2) / tan(VFOV/2), VFOV in (0, 180).
   kEquidistant,   ///< fisheye:WxH:FOV:equidistant, r = f theta.
   kEquisolid,     ///< fisheye:...:equisolid, r = 2 f sin(theta/2).
   kStereographic, ///< fisheye:...:stereographic, r = 2 f tan(theta/2).
@@ -33,6 +35,18 @@ enum class Projection {
   kKannalaBrandt, ///< kb:FILE, OpenCV fisheye calibration (fx fy cx cy k1..k4).
   kPinhole,       ///< pinhole:WxH:HFOV.
 };
+
+// Spec details (angles in the spec are degrees, an optional "deg" suffix is
+// accepted):
+// - fisheye:WxH:FOV:MODEL. Principal point at the image centre (W/2, H/2); the
+//   FOV circle has radius min(W, H)/2 pixels. FOV ranges: equidistant and
+//   equisolid (0, 360]; stereographic (0, 360) (r grows without bound near 360);
+//   orthographic (0, 180] (sin(theta) folds back beyond 90 degrees off axis).
+// - pinhole:WxH:HFOV, HFOV in (0, 180), square pixels, principal point at centre.
+// - kb:FILE, an OpenCV FileStorage YAML with camera_matrix (3x3, fx fy cx cy,
+//   no skew), distortion_coefficients (k1..k4) and image_width / image_height.
+//   theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8); the
+//   field of view is where theta_d increases with theta (at most 180 degrees off axis).
 
 class CameraModel {
  public:
@@ -60,6 +74,11 @@ class CameraModel {
   /// angular flow on the sphere into pixel flow and back.
   Eigen::Matrix<double, 2, 3> ProjectionJacobian(const Eigen::Vector3d& ray_C) const;
 
+  /// Full field of view in radians: fisheye and pinhole horizontal (fisheye:
+  /// across the image circle), cylinder vertical, kb twice the largest off-axis
+  /// angle, equirect 2 pi.
+  double fov_rad() const { return fov_rad_; }
+
  private:
   CameraModel() = default;
   Projection projection_ = Projection::kEquirect;
@@ -71,6 +90,14 @@ class CameraModel {
   Eigen::Vector2d principal_px_{0, 0};
   Eigen::Vector2d focal_xy_px_{0, 0};        ///< Kannala-Brandt fx, fy.
   std::array<double, 4> kb_k_{0, 0, 0, 0};   ///< Kannala-Brandt k1..k4.
+};
+
+/// A camera placed in the body: its model and the rotation R_BC taking camera
+/// vectors into the body frame (ray_B = R_BC ray_C). Identity by default: a
+/// panorama's centre column and a fisheye's optical axis look along body +x.
+struct CameraRig {
+  CameraModel model;
+  Eigen::Matrix3d R_BC = Eigen::Matrix3d::Identity();
 };
 
 }  // namespace wallflow::vision
