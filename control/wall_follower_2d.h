@@ -1,0 +1,149 @@
+#pragma once
+/// \file
+/// The paper's 2D wide-field wall follower (EQUATIONS.md eqs (1)-(8), Sections 3-4).
+///
+/// Input: translational flow on the circle of bearings (control/circle_flow.h),
+/// rotational flow already removed. Output: a yaw-rate command for a unicycle.
+/// Derivations, the treatment of the csc^2 and tan singularities and their
+/// measured noise are in docs/control-2d.md.
+///
+/// All integrals over alpha are grid quadratures: sum over samples times the grid
+/// step 2 pi / N. The grid's half-step offset keeps every sample off 0, pi/2, pi,
+/// 3 pi/2, so the paper's literal forms are finite (if large) on every sample.
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "control/circle_flow.h"
+
+namespace wallflow::control {
+
+/// Which wall the controller tracks: theta_r base 0 (wall on the left), pi (wall on
+/// the right), or the paper's switching (Section 4): evaluate E for both references
+/// and take the smaller, ties to the left.
+enum class WallSide { kLeft, kRight, kAuto };
+
+/// How kappa(alpha) = phi(alpha) + phi(alpha + pi) is formed when only one of
+/// alpha, alpha + pi is measured.
+/// kRequireBoth: kappa is valid only where both are valid (the literal eq (1)).
+/// kOneSided: kappa is the one measured value (valid if either is); exact when the
+///   unmeasured ray would have seen nothing (escaped), wrong when it hit a surface.
+enum class AntipodePolicy { kRequireBoth, kOneSided };
+
+/// Estimator of the scale mu = v/d (1/s) from kappa. See docs/control-2d.md.
+/// kPaperCscSquared: eq (2), mu^2 = (1/pi) int csc^2(a) kappa^2 da, literally; on a
+///   partial mask the integral over the valid samples is scaled by 2 pi / (valid
+///   measure) (biased unless the pattern is uniform; noise amplified by csc^2).
+/// kHarmonicFit: least squares of kappa on {1, cos 2a, sin 2a} over valid samples,
+///   mu = 2 sqrt(b^2 + c^2). Exact for any single wall, bounded noise gain.
+/// kModelFit: least squares of kappa on {sin^2 a, sin a cos a} (the single-wall model
+///   kappa = sin a (mu cos(theta) sin a + mu sin(theta) cos a)), mu = |(A, B)|.
+///   Exact for any single wall (and for two parallel walls), fewest unknowns.
+enum class MuEstimator { kPaperCscSquared, kHarmonicFit, kModelFit };
+
+/// How d lambda / d theta (alpha) is formed in q (eq (7) and the Section 3 form).
+/// kPaperTan: lambda(a + pi/2) tan(a) (and -lambda(a) cot(a) for the quarter-shifted
+///   term), literally. Noise gain up to cot(pi/N) next to a = pi/2, 3pi/2.
+/// kRegularizedTan: tan(a) -> sin a cos a / (cos^2 a + eps^2) and
+///   cot(a) -> sin a cos a / (sin^2 a + eps^2), eps = tan_regularization. Noise gain
+///   at most 1/(2 eps); biased only where |cos a| (resp. |sin a|) is below ~eps.
+/// kModelFit: the derivative of the least-squares single-wall fit of lambda,
+///   sin a (A cos a - B sin a); uses every valid kappa sample (no pi/2 partner needed).
+enum class DerivativeForm { kPaperTan, kRegularizedTan, kModelFit };
+
+/// Extended flow kappa (eq (1)) in rad/s, on the same grid as the input flow.
+/// kappa[i] == kappa[antipode(i)] and valid[i] == valid[antipode(i)] by construction.
+struct ExtendedFlow {
+  std::vector<double> kappa;
+  std::vector<std::uint8_t> valid;
+};
+
+/// Eq (1): kappa(alpha) = phi(alpha) + phi(alpha + pi), with `policy` deciding the
+/// case where one of the two is not measured. Throws std::invalid_argument if the
+/// flow's vectors do not match its grid size or a valid sample is not finite.
+ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy);
+
+/// Scale estimate mu (1/s) from kappa (see MuEstimator). Returns 0 when no sample is
+/// valid (or the fit is degenerate: fewer valid directions than unknowns).
+double EstimateMu(const BearingGrid& grid, const ExtendedFlow& kappa, MuEstimator estimator);
+
+/// Reference pattern lambda(alpha; theta_r) = sin(a) sin(a + theta_r) at every
+/// bearing of `grid` (eq (3)/(4) evaluated at the desired heading theta_ref_rad).
+std::vector<double> ReferencePattern(const BearingGrid& grid, double theta_ref_rad);
+
+/// Section 3 usable set: delta[i] = 1 where lambda is valid at alpha_i and at
+/// alpha_i + pi/2. For an antipodally symmetric `lambda_valid` (as Kappa returns)
+/// the result is invariant under quarter turns.
+std::vector<std::uint8_t> UsableSet(const BearingGrid& grid,
+                                    const std::vector<std::uint8_t>& lambda_valid);
+
+/// Cost and command for one reference heading.
+struct CostAndCommand {
+  double cost = 0;            ///< E (dimensionless rad): eq (8) / Section 3 form
+  double q = 0;               ///< raw command, rad/s per unit gain: -dE/dtheta
+  std::size_t usable = 0;     ///< samples that entered the sums
+};
+
+/// E and q for normalised measured flow `lambda` (valid where `lambda_valid`) against
+/// the reference heading theta_ref_rad. With every sample valid this is eq (8) and
+/// eq (7); otherwise the Section 3 form E = sum_i int_{S_a,i}^{S_b,i} [(Dl(a))^2 +
+/// (Dl(a + pi/2))^2] da over the first-quadrant pieces of delta, which equals eq (8)
+/// on a full mask (docs/control-2d.md), and q = -dE/dtheta with both the tan and the
+/// cot terms. `form` and `tan_regularization` (> 0, used by kRegularizedTan) choose
+/// the derivative estimate; with kModelFit the usable set is every valid sample.
+/// Throws std::invalid_argument on mismatched sizes.
+CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<double>& lambda,
+                                 const std::vector<std::uint8_t>& lambda_valid,
+                                 double theta_ref_rad, DerivativeForm form,
+                                 double tan_regularization);
+
+/// Parameters of WallFollower2D. Units in the names; angles in radians.
+struct WallFollower2DParams {
+  WallSide side = WallSide::kAuto;
+  /// theta_r = atan(k (mu_r - mu)) on the left, pi - atan(k (mu_r - mu)) on the right;
+  /// false: theta_r = 0 (left) or pi (right).
+  bool distance_control = true;
+  double mu_ref_per_s = 1.0;    ///< v_nominal / d_desired, > 0
+  double gain_k_s = 1.0;        ///< k in theta_r = atan(k (mu_r - mu)), seconds, > 0
+  double steering_gain = 1.0;   ///< yaw rate = steering_gain * q (the paper: theta_dot = q), > 0
+  double max_yaw_rate_rad_per_s = std::numeric_limits<double>::infinity();  ///< > 0
+  AntipodePolicy antipode_policy = AntipodePolicy::kRequireBoth;
+  MuEstimator mu_estimator = MuEstimator::kHarmonicFit;
+  DerivativeForm derivative_form = DerivativeForm::kRegularizedTan;
+  double tan_regularization = 0.2;  ///< eps of kRegularizedTan, > 0 and finite
+  /// At or below this mu (1/s) the flow carries no direction: q = 0 and
+  /// flow_available = false. >= 0.
+  double min_mu_per_s = 1e-9;
+};
+
+/// One control update.
+struct Command2D {
+  double yaw_rate_rad_per_s = 0;  ///< clamp(steering_gain * q, +-max_yaw_rate)
+  double q = 0;                   ///< raw command at the chosen reference, rad/s per unit gain
+  double mu_per_s = 0;            ///< estimated v/d, 1/s
+  double theta_ref_rad = 0;       ///< chosen reference heading, in [0, 2 pi)
+  double cost = 0;                ///< E at the chosen theta_r
+  double usable_fraction = 0;     ///< fraction of bearings with delta = 1 (Section 3)
+  bool flow_available = false;    ///< false: no usable samples or mu <= min_mu, q = 0
+  WallSide side = WallSide::kLeft;  ///< side actually used (kLeft or kRight)
+  double cost_left = 0;           ///< E for the left reference (when evaluated)
+  double cost_right = 0;          ///< E for the right reference (when evaluated)
+};
+
+/// The paper's controller. Stateless: Update is a pure function of the flow.
+class WallFollower2D {
+ public:
+  /// Throws std::invalid_argument naming the first bad parameter and its value.
+  explicit WallFollower2D(const WallFollower2DParams& params);
+  /// Throws std::invalid_argument if the flow's vectors do not match its grid or a
+  /// valid sample is not finite.
+  Command2D Update(const CircleFlow& flow) const;
+  const WallFollower2DParams& params() const { return params_; }
+
+ private:
+  WallFollower2DParams params_;
+};
+
+}  // namespace wallflow::control
