@@ -1,0 +1,142 @@
+#include "control/terrain_follower.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "control/single_plane.h"
+
+namespace wallflow::control {
+namespace {
+
+WallFollower3DParams GroundBelow(WallFollower3DParams p) {
+  p.side = PlaneSide::kLeft;
+  return p;
+}
+
+}  // namespace
+
+Eigen::Matrix3d PitchFrame_R_BP() {
+  Eigen::Matrix3d R_BP;
+  R_BP.col(0) = Eigen::Vector3d::UnitX();
+  R_BP.col(1) = -Eigen::Vector3d::UnitZ();
+  R_BP.col(2) = Eigen::Vector3d::UnitY();
+  return R_BP;
+}
+
+SphereFlow ResampleSphereFlow(const SphereFlow& flow_A, const Eigen::Matrix3d& R_AS,
+                              const SphereGrid& grid_S) {
+  const SphereGrid& ga = flow_A.grid;
+  if (flow_A.flow_B.size() != ga.size() || flow_A.valid.size() != ga.size()) {
+    throw std::invalid_argument("ResampleSphereFlow: " + std::to_string(flow_A.flow_B.size()) +
+                                " vectors for a grid of " + std::to_string(ga.size()));
+  }
+  const auto na = static_cast<long>(ga.n_azimuth()), ne = static_cast<long>(ga.n_elevation());
+  SphereFlow out(grid_S.n_azimuth(), grid_S.n_elevation());
+  const Eigen::Matrix3d R_SA = R_AS.transpose();
+  for (std::size_t j = 0; j < grid_S.n_elevation(); ++j) {
+    for (std::size_t i = 0; i < grid_S.n_azimuth(); ++i) {
+      const Eigen::Vector3d g_A = R_AS * grid_S.ray_B(i, j);
+      const double alpha = WrapTwoPi(std::atan2(g_A.y(), g_A.x()));
+      const double beta = std::asin(std::clamp(g_A.z(), -1.0, 1.0));
+      const double u = alpha / ga.azimuth_step_rad() - 0.5;
+      const double v = (beta + kPi / 2) / ga.elevation_step_rad() - 0.5;
+      const double uf = std::floor(u), vf = std::floor(v);
+      const double fu = u - uf;
+      double fv = v - vf;
+      const long i0 = ((static_cast<long>(uf) % na) + na) % na, i1 = (i0 + 1) % na;
+      long j0 = static_cast<long>(vf), j1 = j0 + 1;
+      if (j0 < 0) { j0 = j1 = 0; fv = 0; }
+      if (j1 > ne - 1) { j0 = j1 = ne - 1; fv = 0; }
+      const std::array<std::size_t, 4> idx = {
+          ga.index(static_cast<std::size_t>(i0), static_cast<std::size_t>(j0)),
+          ga.index(static_cast<std::size_t>(i1), static_cast<std::size_t>(j0)),
+          ga.index(static_cast<std::size_t>(i0), static_cast<std::size_t>(j1)),
+          ga.index(static_cast<std::size_t>(i1), static_cast<std::size_t>(j1))};
+      const std::array<double, 4> w = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
+      bool ok = true;
+      Eigen::Vector3d f = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 4; ++k) {
+        if (w[k] == 0.0) continue;
+        if (!flow_A.valid[idx[k]]) { ok = false; break; }
+        f += w[k] * flow_A.flow_B[idx[k]];
+      }
+      const std::size_t s = grid_S.index(i, j);
+      out.valid[s] = ok ? 1 : 0;
+      out.flow_B[s] = ok ? Eigen::Vector3d(R_SA * (f - f.dot(g_A) * g_A)) : Eigen::Vector3d::Zero();
+    }
+  }
+  return out;
+}
+
+TerrainFollower::TerrainFollower(const SphereGrid& grid_P, const TerrainFollowerParams& params)
+    : follower_(grid_P, GroundBelow(params.plane)) {}
+
+TerrainCommand TerrainFollower::Update(const SphereFlow& flow_P) const {
+  TerrainCommand c;
+  c.plane = follower_.Update(flow_P);
+  c.pitch_rate_rad_per_s = -c.plane.rate_rad_per_s;
+  return c;
+}
+
+WallTerrainFollower::WallTerrainFollower(const SphereGrid& grid_B, const WallFollower3DParams& wall,
+                                         const SphereGrid& grid_P,
+                                         const TerrainFollowerParams& terrain)
+    : wall_(grid_B, wall), terrain_(grid_P, terrain) {}
+
+WallTerrainCommand WallTerrainFollower::Update(const SphereFlow& flow_B,
+                                               const SphereFlow& flow_P) const {
+  WallTerrainCommand c;
+  c.wall = wall_.Update(flow_B);
+  c.terrain = terrain_.Update(flow_P);
+  c.yaw_rate_rad_per_s = c.wall.rate_rad_per_s;
+  c.pitch_rate_rad_per_s = c.terrain.pitch_rate_rad_per_s;
+  return c;
+}
+
+FlightLog3D FlyAnalytic(const AnalyticScene3D& scene, const Vehicle3DState& start,
+                        const FlightOptions3D& options) {
+  if (!(options.dt_s > 0) || !(options.duration_s >= 0) || !(options.speed_m_per_s > 0)) {
+    throw std::invalid_argument("FlyAnalytic: dt, duration and speed must be positive, got dt=" +
+                                std::to_string(options.dt_s) + " duration=" +
+                                std::to_string(options.duration_s));
+  }
+  const SphereGrid grid(options.n_azimuth, options.n_elevation);
+  const Vehicle3D vehicle(options.speed_m_per_s);
+  const WallFollower3D wall(grid, options.wall);
+  const TerrainFollower terrain(grid, options.terrain);
+  const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
+  const Eigen::Vector3d v_B(options.speed_m_per_s, 0, 0);
+  FlightLog3D log;
+  Vehicle3DState s = start;
+  const auto steps = static_cast<long>(std::llround(options.duration_s / options.dt_s));
+  for (long k = 0; k <= steps; ++k) {
+    const Eigen::Matrix3d R_WB = Vehicle3D::Orientation_WB(s);
+    FlightSample3D f;
+    f.t_s = static_cast<double>(k) * options.dt_s;
+    f.state = s;
+    f.clearance_m = scene.Clearance(s.p_W);
+    Vehicle3DInput u;
+    if (options.steer_yaw) {
+      f.wall = wall.Update(SampleSphereFlow(grid, R_WB, s.p_W, v_B, scene));
+      u.yaw_rate_rad_per_s = f.wall.rate_rad_per_s;
+    }
+    if (options.steer_pitch) {
+      // x_P = x_B, so the velocity in P is also (v, 0, 0).
+      f.terrain = terrain.Update(SampleSphereFlow(grid, R_WB * R_BP, s.p_W, v_B, scene)).plane;
+      u.pitch_rate_rad_per_s = -f.terrain.rate_rad_per_s;
+    }
+    f.input = u;
+    log.samples.push_back(f);
+    if (f.clearance_m <= 0) {
+      log.collided = true;
+      break;
+    }
+    if (k < steps) s = vehicle.Step(s, u, options.dt_s);
+  }
+  return log;
+}
+
+}  // namespace wallflow::control

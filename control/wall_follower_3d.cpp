@@ -1,0 +1,220 @@
+#include "control/wall_follower_3d.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace wallflow::control {
+namespace {
+
+void Require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("WallFollower3DParams: " + what);
+}
+
+// |det| of the 2x2 normal matrix below this fraction of its trace^2 means the usable
+// azimuths cannot separate the two kappa_y basis functions (e.g. a single orbit of
+// quarter turns at the zeros of sin 2a).
+constexpr double kDegenerateFitRatio = 1e-12;
+
+}  // namespace
+
+std::vector<double> BandQuadratureWeights(const SphereGrid& grid) {
+  const std::size_t n = grid.n_elevation();
+  std::vector<double> w(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    // t_j = b_j + pi/2 = (j + 1/2) pi / n: Fejer's first-rule node x_j = -cos t_j = sin b_j.
+    const double t = kPi * (static_cast<double>(j) + 0.5) / static_cast<double>(n);
+    double s = 0.0;
+    for (std::size_t k = 1; k <= n / 2; ++k) {
+      const double kk = static_cast<double>(k);
+      s += std::cos(2.0 * kk * t) / (4.0 * kk * kk - 1.0);
+    }
+    const double w_x = (2.0 / static_cast<double>(n)) * (1.0 - 2.0 * s);
+    // dx = cos b db: the weight for db divides by cos b_j = sin t_j (> 0 off the poles).
+    w[j] = w_x / std::sin(t);
+  }
+  return w;
+}
+
+SphereKappa ComputeKappa(const SphereFlow& flow, const std::vector<double>& weights) {
+  const SphereGrid& g = flow.grid;
+  const std::size_t na = g.n_azimuth(), ne = g.n_elevation();
+  if (flow.flow_B.size() != g.size() || flow.valid.size() != g.size()) {
+    throw std::invalid_argument("SphereFlow: " + std::to_string(flow.flow_B.size()) +
+                                " vectors and " + std::to_string(flow.valid.size()) +
+                                " flags for a grid of " + std::to_string(g.size()));
+  }
+  if (weights.size() != ne) {
+    throw std::invalid_argument("band weights: " + std::to_string(weights.size()) +
+                                " for " + std::to_string(ne) + " elevations");
+  }
+  SphereKappa out;
+  out.kappa_S.assign(na, Eigen::Vector3d::Zero());
+  out.usable.assign(na, 0);
+  std::vector<std::uint8_t> band_ok(na, 1);
+  for (std::size_t i = 0; i < na; ++i) {
+    const std::size_t ia = g.antipode_azimuth(i);
+    Eigen::Vector3d k = Eigen::Vector3d::Zero();
+    for (std::size_t j = 0; j < ne; ++j) {
+      const std::size_t s = g.index(i, j), t = g.index(ia, ne - 1 - j);
+      if (!flow.valid[s] || !flow.valid[t]) {
+        band_ok[i] = 0;
+        break;
+      }
+      if (!flow.flow_B[s].allFinite() || !flow.flow_B[t].allFinite()) {
+        throw std::invalid_argument("SphereFlow: non-finite valid sample at azimuth " +
+                                    std::to_string(flow.flow_B[s].allFinite() ? ia : i));
+      }
+      k += weights[j] * (flow.flow_B[s] - flow.flow_B[t]);
+    }
+    if (band_ok[i]) out.kappa_S[i] = k;
+  }
+  // Normal equations of the single-plane fit over the usable azimuths.
+  double m11 = 0, m12 = 0, m22 = 0, r1 = 0, r2 = 0, mc = 0, rc = 0;
+  for (std::size_t i = 0; i < na; ++i) {
+    if (!band_ok[i] || !band_ok[g.quarter_azimuth(i)]) continue;
+    out.usable[i] = 1;
+    ++out.usable_count;
+    const double a = g.alpha_rad(i);
+    const double b1 = std::sin(a) * std::sin(2 * a), b2 = std::cos(a) * std::sin(2 * a);
+    const double bc = std::cos(a);
+    const Eigen::Vector3d& k = out.kappa_S[i];
+    m11 += b1 * b1;
+    m12 += b1 * b2;
+    m22 += b2 * b2;
+    r1 += b1 * k.y();
+    r2 += b2 * k.y();
+    mc += bc * bc;
+    rc += bc * k.z();
+  }
+  if (out.usable_count == 0) return out;
+  const double det = m11 * m22 - m12 * m12;
+  const double tr = m11 + m22;
+  if (!(std::abs(det) > kDegenerateFitRatio * tr * tr) || !(mc > 0)) return out;
+  out.fit_a1 = (m22 * r1 - m12 * r2) / det;
+  out.fit_a2 = (m11 * r2 - m12 * r1) / det;
+  out.fit_c = rc / mc;
+  out.theta_fit_rad = WrapTwoPi(std::atan2(out.fit_a2, out.fit_a1));
+  out.psi_fit_rad = std::atan2(out.fit_c, std::hypot(out.fit_a1, out.fit_a2));
+  if (out.usable_count == na) {
+    // The paper's normalisation, mu3^2 = (4/pi^2)[(int cos a k_y)^2 + (int sin a k_y)^2
+    // + (1/2 int cos a k_z)^2]; the azimuth sums are exact for these trigonometric
+    // polynomials on the uniform grid.
+    double cy = 0, sy = 0, cz = 0;
+    for (std::size_t i = 0; i < na; ++i) {
+      const double a = g.alpha_rad(i);
+      cy += std::cos(a) * out.kappa_S[i].y();
+      sy += std::sin(a) * out.kappa_S[i].y();
+      cz += std::cos(a) * out.kappa_S[i].z();
+    }
+    const double da = g.azimuth_step_rad();
+    cy *= da;
+    sy *= da;
+    cz *= da;
+    out.mu3_per_s = std::sqrt((4.0 / (kPi * kPi)) * (cy * cy + sy * sy + 0.25 * cz * cz));
+  } else {
+    out.mu3_per_s = std::sqrt(out.fit_a1 * out.fit_a1 + out.fit_a2 * out.fit_a2 +
+                              out.fit_c * out.fit_c);
+  }
+  return out;
+}
+
+Eigen::Vector2d ReferenceLambdaXY(double alpha_rad, double theta_ref_rad, double psi_ref_rad) {
+  const double s = std::cos(psi_ref_rad) * std::sin(alpha_rad + theta_ref_rad);
+  return {s * (std::cos(2 * alpha_rad) - 2.0), s * std::sin(2 * alpha_rad)};
+}
+
+Eigen::Vector2d ShiftIdentityDiagonal(double alpha_rad) {
+  const double c2 = std::cos(2 * alpha_rad);
+  return {(2.0 - c2) / (2.0 + c2), -1.0};
+}
+
+CostAndQ3D EvaluateReference3D(const SphereGrid& grid, const SphereKappa& kappa,
+                               double theta_ref_rad, double psi_ref_rad) {
+  if (kappa.kappa_S.size() != grid.n_azimuth() || kappa.usable.size() != grid.n_azimuth()) {
+    throw std::invalid_argument("SphereKappa: " + std::to_string(kappa.kappa_S.size()) +
+                                " azimuths for a grid of " + std::to_string(grid.n_azimuth()));
+  }
+  if (!(kappa.mu3_per_s > 0)) {
+    throw std::invalid_argument("SphereKappa: mu3 must be > 0, got " +
+                                std::to_string(kappa.mu3_per_s));
+  }
+  const double inv_mu3 = 1.0 / kappa.mu3_per_s;
+  CostAndQ3D out;
+  for (std::size_t i = 0; i < grid.n_azimuth(); ++i) {
+    if (!kappa.usable[i]) continue;
+    const double a = grid.alpha_rad(i);
+    const Eigen::Vector2d lam = kappa.kappa_S[i].head<2>() * inv_mu3;
+    const Eigen::Vector2d lam_quarter =
+        kappa.kappa_S[grid.quarter_azimuth(i)].head<2>() * inv_mu3;
+    const Eigen::Vector2d dlam = ShiftIdentityDiagonal(a).cwiseProduct(lam_quarter);
+    const Eigen::Vector2d r = lam - ReferenceLambdaXY(a, theta_ref_rad, psi_ref_rad);
+    out.cost += 0.5 * r.squaredNorm();
+    out.q -= r.dot(dlam);
+  }
+  out.cost *= grid.azimuth_step_rad();
+  out.q *= grid.azimuth_step_rad();
+  return out;
+}
+
+WallFollower3D::WallFollower3D(const SphereGrid& grid, const WallFollower3DParams& p)
+    : grid_(grid), params_(p), weights_(BandQuadratureWeights(grid)) {
+  Require(std::isfinite(p.psi_ref_rad) && std::abs(p.psi_ref_rad) < kPi / 2,
+          "psi_ref_rad must satisfy |psi_ref| < pi/2, got " + std::to_string(p.psi_ref_rad));
+  Require(std::isfinite(p.mu_ref_per_s) && p.mu_ref_per_s > 0,
+          "mu_ref_per_s must be > 0, got " + std::to_string(p.mu_ref_per_s));
+  Require(std::isfinite(p.gain_k_s) && p.gain_k_s > 0,
+          "gain_k_s must be > 0, got " + std::to_string(p.gain_k_s));
+  Require(std::isfinite(p.steering_gain_per_s) && p.steering_gain_per_s > 0,
+          "steering_gain_per_s must be > 0, got " + std::to_string(p.steering_gain_per_s));
+  Require(p.max_rate_rad_per_s > 0 && !std::isnan(p.max_rate_rad_per_s),
+          "max_rate_rad_per_s must be > 0, got " + std::to_string(p.max_rate_rad_per_s));
+  Require(std::isfinite(p.min_mu_per_s) && p.min_mu_per_s >= 0,
+          "min_mu_per_s must be >= 0, got " + std::to_string(p.min_mu_per_s));
+  Require(p.min_usable_fraction > 0 && p.min_usable_fraction <= 1,
+          "min_usable_fraction must be in (0, 1], got " + std::to_string(p.min_usable_fraction));
+}
+
+Command3D WallFollower3D::Update(const SphereFlow& flow) const {
+  if (flow.grid.n_azimuth() != grid_.n_azimuth() ||
+      flow.grid.n_elevation() != grid_.n_elevation()) {
+    throw std::invalid_argument(
+        "WallFollower3D: flow grid " + std::to_string(flow.grid.n_azimuth()) + "x" +
+        std::to_string(flow.grid.n_elevation()) + " differs from the controller's " +
+        std::to_string(grid_.n_azimuth()) + "x" + std::to_string(grid_.n_elevation()));
+  }
+  const SphereKappa k = ComputeKappa(flow, weights_);
+  Command3D c;
+  c.usable_fraction =
+      static_cast<double>(k.usable_count) / static_cast<double>(grid_.n_azimuth());
+  c.mu3_per_s = k.mu3_per_s;
+  c.mu_per_s = 1.5 * k.mu3_per_s;
+  c.theta_fit_rad = k.theta_fit_rad;
+  c.psi_fit_rad = k.psi_fit_rad;
+  if (c.usable_fraction < params_.min_usable_fraction || !(c.mu_per_s > params_.min_mu_per_s)) {
+    return c;
+  }
+  c.flow_available = true;
+  c.psi_ref_rad =
+      params_.psi_reference == PsiReference::kFitted ? k.psi_fit_rad : params_.psi_ref_rad;
+  PlaneSide side = params_.side;
+  if (side == PlaneSide::kAuto) {
+    const double e_left = EvaluateReference3D(grid_, k, 0.0, c.psi_ref_rad).cost;
+    const double e_right = EvaluateReference3D(grid_, k, kPi, c.psi_ref_rad).cost;
+    side = e_right < e_left ? PlaneSide::kRight : PlaneSide::kLeft;
+  }
+  c.side = side;
+  const double offset =
+      params_.distance_control ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - c.mu_per_s))
+                               : 0.0;
+  c.theta_ref_rad = WrapTwoPi(side == PlaneSide::kLeft ? offset : kPi - offset);
+  const CostAndQ3D e = EvaluateReference3D(grid_, k, c.theta_ref_rad, c.psi_ref_rad);
+  c.cost = e.cost;
+  c.q = e.q;
+  c.rate_rad_per_s = std::clamp(params_.steering_gain_per_s * e.q, -params_.max_rate_rad_per_s,
+                                params_.max_rate_rad_per_s);
+  return c;
+}
+
+}  // namespace wallflow::control
