@@ -1,0 +1,160 @@
+// The 3D wall follower: missing samples (the Section 3 analogue), its command logic,
+// and closed-loop convergence on the ideal analytic sensor.
+#include "control/wall_follower_3d.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "control/single_plane.h"
+#include "control/terrain_follower.h"
+
+namespace wallflow::control {
+namespace {
+
+// Invalidates a patch of the sphere (a textureless region): azimuths [a0, a1) x
+// elevations [b0, b1), both in radians.
+void MaskPatch(SphereFlow& f, double a0, double a1, double b0, double b1) {
+  for (std::size_t j = 0; j < f.grid.n_elevation(); ++j) {
+    for (std::size_t i = 0; i < f.grid.n_azimuth(); ++i) {
+      const double a = f.grid.alpha_rad(i), b = f.grid.beta_rad(j);
+      if (a >= a0 && a < a1 && b >= b0 && b < b1) f.valid[f.grid.index(i, j)] = 0;
+    }
+  }
+}
+
+SphereKappa MaskedKappa(const SphereGrid& grid, double theta, double psi) {
+  SphereFlow f = PlaneSphereFlow(grid, PlaneNormal_S(theta, psi), 1.5, Eigen::Vector3d(2.0, 0, 0));
+  MaskPatch(f, 0.3, 0.9, 0.2, 0.6);   // a patch up-front-left
+  MaskPatch(f, 4.0, 4.3, -1.6, -1.0);  // a patch low behind-right
+  return ComputeKappa(f, BandQuadratureWeights(grid));
+}
+
+TEST(WallFollower3D, UsableSetIsClosedUnderQuarterTurnsAndExcludesMaskedBands) {
+  const SphereGrid grid(64, 32);
+  const SphereKappa k = MaskedKappa(grid, 0.4, 0.2);
+  ASSERT_GT(k.usable_count, 0u);
+  ASSERT_LT(k.usable_count, grid.n_azimuth());
+  for (std::size_t i = 0; i < grid.n_azimuth(); ++i) {
+    EXPECT_EQ(k.usable[i], k.usable[grid.quarter_azimuth(i)]) << i;
+    const double a = grid.alpha_rad(i);
+    // Azimuths well inside a patch hold masked samples in their band: out.
+    if ((a > 0.3 + 0.1 && a < 0.9 - 0.1) || (a > 4.0 + 0.05 && a < 4.3 - 0.05)) {
+      EXPECT_EQ(k.usable[i], 0) << "azimuth " << a << " has a masked sample in its band";
+    }
+  }
+}
+
+TEST(WallFollower3D, MaskedFitAndMuAreExactForOnePlane) {
+  // The fit basis holds one plane's kappa exactly: only rounding of the normal equations.
+  constexpr double kTol = 1e-12;
+  const SphereGrid grid(64, 32);
+  for (double theta : {0.1, 2.0, 5.0}) {
+    for (double psi : {0.0, -0.7}) {
+      const SphereKappa k = MaskedKappa(grid, theta, psi);
+      EXPECT_NEAR(k.mu3_per_s, 2.0 * (2.0 / 1.5) / 3.0, kTol);
+      EXPECT_NEAR(k.psi_fit_rad, psi, kTol);
+      EXPECT_NEAR(WrapPi(k.theta_fit_rad - theta), 0.0, kTol);
+    }
+  }
+}
+
+TEST(WallFollower3D, MaskedQIsMinusTheGradientOfTheMaskedCost) {
+  // On a usable set closed under quarter turns the identity holds sample by sample, so
+  // q = -dE_U/dtheta exactly; central differences (h = 1e-5) leave ~1e-9.
+  constexpr double kH = 1e-5, kTol = 2e-8;
+  const SphereGrid grid(64, 32);
+  for (double theta : {0.0, 0.7, 2.2, 3.5, 5.5}) {
+    for (double psi : {0.0, 0.5}) {
+      for (double theta_r : {0.0, kPi, 1.0}) {
+        const double q = EvaluateReference3D(grid, MaskedKappa(grid, theta, psi), theta_r, psi).q;
+        const double ep = EvaluateReference3D(grid, MaskedKappa(grid, theta + kH, psi), theta_r, psi).cost;
+        const double em = EvaluateReference3D(grid, MaskedKappa(grid, theta - kH, psi), theta_r, psi).cost;
+        EXPECT_NEAR(q, -(ep - em) / (2 * kH), kTol) << theta << " " << psi << " " << theta_r;
+      }
+      // theta_r stays an equilibrium with negative slope under the mask.
+      const double q0 = EvaluateReference3D(grid, MaskedKappa(grid, theta, psi), theta, psi).q;
+      EXPECT_NEAR(q0, 0.0, 1e-12);
+      const double slope = (EvaluateReference3D(grid, MaskedKappa(grid, theta + kH, psi), theta, psi).q -
+                            EvaluateReference3D(grid, MaskedKappa(grid, theta - kH, psi), theta, psi).q) /
+                           (2 * kH);
+      EXPECT_LT(slope, -1.0) << theta;
+    }
+  }
+}
+
+TEST(WallFollower3D, CommandChoosesTheSideAndTheApproachDirection) {
+  const SphereGrid grid(32, 16);
+  WallFollower3DParams p;
+  p.mu_ref_per_s = 1.0;  // desired 1 m at 1 m/s
+  const WallFollower3D follower(grid, p);
+  // Parallel, plane on the left, 2 m away (too far): theta_r in (0, pi/2), turn left (q > 0).
+  Command3D c = follower.Update(PlaneSphereFlow(grid, PlaneNormal_S(0.0, 0.2), 2.0, Eigen::Vector3d::UnitX()));
+  ASSERT_TRUE(c.flow_available);
+  EXPECT_EQ(c.side, PlaneSide::kLeft);
+  EXPECT_NEAR(c.mu_per_s, 0.5, 1e-12);
+  EXPECT_NEAR(c.theta_ref_rad, std::atan(0.5), 1e-12);
+  EXPECT_GT(c.q, 0.0);
+  EXPECT_NEAR(c.psi_ref_rad, 0.2, 1e-12);
+  // Plane on the right, 0.5 m (too near): theta_r = pi - atan(-1) > pi, turn left (away).
+  c = follower.Update(PlaneSphereFlow(grid, PlaneNormal_S(kPi, 0.0), 0.5, Eigen::Vector3d::UnitX()));
+  EXPECT_EQ(c.side, PlaneSide::kRight);
+  EXPECT_NEAR(c.theta_ref_rad, kPi + std::atan(1.0), 1e-12);
+  EXPECT_GT(c.rate_rad_per_s, 0.0);
+  // No flow at all: no command.
+  c = follower.Update(SphereFlow(32, 16));
+  EXPECT_FALSE(c.flow_available);
+  EXPECT_EQ(c.rate_rad_per_s, 0.0);
+}
+
+TEST(WallFollower3D, RejectsBadParametersAndGrids) {
+  const SphereGrid grid(32, 16);
+  WallFollower3DParams p;
+  p.gain_k_s = -1;
+  EXPECT_THROW(WallFollower3D(grid, p), std::invalid_argument);
+  p = {};
+  p.psi_ref_rad = 2.0;
+  EXPECT_THROW(WallFollower3D(grid, p), std::invalid_argument);
+  const WallFollower3D follower(grid, {});
+  EXPECT_THROW(follower.Update(SphereFlow(16, 16)), std::invalid_argument);
+  SphereFlow bad(32, 16);
+  bad.flow_B[3].x() = std::nan("");
+  EXPECT_THROW(follower.Update(bad), std::invalid_argument);
+}
+
+// The paper's scenario in closed loop: a level vehicle, a plane whose normal is tilted
+// by psi out of the horizontal, heading steered by q, distance regulated.
+FlightLog3D FlyAtTiltedWall(double theta0, double psi, double d0, double duration_s) {
+  AnalyticScene3D scene;
+  scene.planes.push_back({Eigen::Vector3d(0, std::cos(psi), std::sin(psi)), d0});
+  FlightOptions3D o;
+  o.n_azimuth = 32;
+  o.n_elevation = 16;
+  o.duration_s = duration_s;
+  o.dt_s = 0.02;
+  o.wall.mu_ref_per_s = 1.0;  // 1 m at 1 m/s
+  o.wall.gain_k_s = 1.0;
+  o.wall.steering_gain_per_s = 0.5;
+  return FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d::Zero(), theta0, 0.0}, o);
+}
+
+TEST(WallFollower3D, ClosedLoopConvergesToWallParallelFlightFromASpreadOfHeadings) {
+  // After 25 s (about 25 distance-time constants of the regulation) the heading is
+  // parallel to the plane's horizontal trace and the distance is the desired 1 m.
+  constexpr double kHeadingTol_rad = 0.02, kDistanceTol_m = 0.03;
+  for (double psi : {0.0, 0.5}) {
+    for (double theta0 = -3.0; theta0 < 3.1; theta0 += 0.5) {
+      const FlightLog3D log = FlyAtTiltedWall(theta0, psi, 2.0, 25.0);
+      ASSERT_FALSE(log.collided) << "theta0=" << theta0 << " psi=" << psi;
+      const FlightSample3D& end = log.samples.back();
+      // Parallel: yaw = 0 (plane left) or pi (plane right), i.e. sin(yaw) = 0.
+      EXPECT_LT(std::abs(std::sin(end.state.yaw_rad)), kHeadingTol_rad)
+          << "theta0=" << theta0 << " psi=" << psi << " yaw=" << end.state.yaw_rad;
+      EXPECT_NEAR(end.clearance_m, 1.0, kDistanceTol_m) << "theta0=" << theta0 << " psi=" << psi;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace wallflow::control
