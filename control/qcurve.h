@@ -49,7 +49,7 @@ Basin BasinOfAttraction(const std::vector<Equilibrium>& eq, double theta_ref_rad
 /// Options for the single-wall q and E (the paper's literal form by default).
 struct SingleWallQOptions {
   DerivativeForm derivative_form = DerivativeForm::kPaperTan;
-  double tan_regularization = 0.2;  ///< eps of kRegularizedTan
+  double tan_regularization = 0.1;  ///< eps of kRegularizedTan
 };
 
 /// Raw q (unit gain: the integral as written, by quadrature over `grid`) for the

@@ -110,9 +110,12 @@ struct WallFollower2DParams {
   double steering_gain = 1.0;   ///< yaw rate = steering_gain * q (the paper: theta_dot = q), > 0
   double max_yaw_rate_rad_per_s = std::numeric_limits<double>::infinity();  ///< > 0
   AntipodePolicy antipode_policy = AntipodePolicy::kRequireBoth;
-  MuEstimator mu_estimator = MuEstimator::kHarmonicFit;
+  /// Defaults chosen by the Monte Carlo in docs/control-2d.md: the model fit has the
+  /// least noise and no bias; the regularised tan bounds the noise gain while leaving
+  /// the paper's pointwise form unchanged more than ~6 deg away from a = +-pi/2.
+  MuEstimator mu_estimator = MuEstimator::kModelFit;
   DerivativeForm derivative_form = DerivativeForm::kRegularizedTan;
-  double tan_regularization = 0.2;  ///< eps of kRegularizedTan, > 0 and finite
+  double tan_regularization = 0.1;  ///< eps of kRegularizedTan, > 0 and finite
   /// At or below this mu (1/s) the flow carries no direction: q = 0 and
   /// flow_available = false. >= 0.
   double min_mu_per_s = 1e-9;
