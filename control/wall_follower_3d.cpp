@@ -190,6 +190,7 @@ Command3D WallFollower3D::Update(const SphereFlow& flow) const {
       static_cast<double>(k.usable_count) / static_cast<double>(grid_.n_azimuth());
   c.mu3_per_s = k.mu3_per_s;
   c.mu_per_s = 1.5 * k.mu3_per_s;
+  c.mu_in_plane_per_s = 1.5 * std::hypot(k.fit_a1, k.fit_a2);
   c.theta_fit_rad = k.theta_fit_rad;
   c.psi_fit_rad = k.psi_fit_rad;
   if (c.usable_fraction < params_.min_usable_fraction || !(c.mu_per_s > params_.min_mu_per_s)) {
@@ -205,9 +206,10 @@ Command3D WallFollower3D::Update(const SphereFlow& flow) const {
     side = e_right < e_left ? PlaneSide::kRight : PlaneSide::kLeft;
   }
   c.side = side;
+  const double m = params_.distance_measure == DistanceMeasure::kInPlane ? c.mu_in_plane_per_s
+                                                                         : c.mu_per_s;
   const double offset =
-      params_.distance_control ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - c.mu_per_s))
-                               : 0.0;
+      params_.distance_control ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - m)) : 0.0;
   c.theta_ref_rad = WrapTwoPi(side == PlaneSide::kLeft ? offset : kPi - offset);
   const CostAndQ3D e = EvaluateReference3D(grid_, k, c.theta_ref_rad, c.psi_ref_rad);
   c.cost = e.cost;

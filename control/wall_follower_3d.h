@@ -100,14 +100,24 @@ enum class PlaneSide { kLeft, kRight, kAuto };
 /// (beyond the paper; makes theta_r an equilibrium for every tilt, docs/paper-3d.md).
 enum class PsiReference { kFixed, kFitted };
 
+/// Which scale the distance regulation compares with mu_ref.
+/// kInPlane: mu_xy = 1.5 hypot(a1, a2), the part of the flow that lambda_xy is made of.
+///   For one plane it is v cos(psi) / d = v / (distance along the normal's projection
+///   on the (x_S, y_S) plane); where a wall and the ground are seen together their
+///   band integrals add (a virtual plane with normal n_w / d_w + n_g / h), and mu_xy
+///   is the in-plane plane's v / d alone: the wall's in B, the ground's in P.
+/// kTotal: mu = 1.5 mu3, the paper's normalisation (v / d for one plane, any psi).
+enum class DistanceMeasure { kInPlane, kTotal };
+
 /// Parameters of WallFollower3D. Angles in radians.
 struct WallFollower3DParams {
   PlaneSide side = PlaneSide::kAuto;
   PsiReference psi_reference = PsiReference::kFitted;
   double psi_ref_rad = 0.0;  ///< used with kFixed, |psi_ref| < pi/2
-  /// theta_r = atan(k (mu_r - mu)) on the left, pi - atan(k (mu_r - mu)) on the right,
-  /// with mu = 1.5 mu3 (the single plane's v/d); false: theta_r = 0 or pi.
+  /// theta_r = atan(k (mu_r - m)) on the left, pi - atan(k (mu_r - m)) on the right,
+  /// with m chosen by distance_measure; false: theta_r = 0 or pi.
   bool distance_control = true;
+  DistanceMeasure distance_measure = DistanceMeasure::kInPlane;
   double mu_ref_per_s = 1.0;   ///< v_nominal / d_desired, > 0
   double gain_k_s = 1.0;       ///< k, seconds, > 0
   double steering_gain_per_s = 1.0;  ///< rate command = gain * q, > 0
@@ -123,6 +133,7 @@ struct Command3D {
   double q = 0;               ///< -dE/dtheta at the chosen reference
   double mu_per_s = 0;        ///< 1.5 mu3: the single plane's v / d
   double mu3_per_s = 0;
+  double mu_in_plane_per_s = 0;  ///< 1.5 hypot(a1, a2) (see DistanceMeasure)
   double theta_ref_rad = 0;   ///< in [0, 2 pi)
   double psi_ref_rad = 0;
   double cost = 0;            ///< E at the chosen reference

@@ -1,0 +1,193 @@
+// Terrain following: the construction about the pitch axis, its frame, its identity
+// checked by physically pitching the vehicle, the resampler, and closed-loop clearance
+// over analytic grounds (a plane, a slope, a sinusoid) and beside a wall.
+#include "control/terrain_follower.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+
+#include "control/single_plane.h"
+
+namespace wallflow::control {
+namespace {
+
+AnalyticScene3D FlatGround() {
+  AnalyticScene3D s;
+  s.planes.push_back({Eigen::Vector3d(0, 0, -1), 0.0});  // z = 0, free space above
+  return s;
+}
+
+TEST(PitchFrame, IsARotationWithTheVelocityOnXAndThePitchAxisOnZ) {
+  const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
+  EXPECT_LT((R_BP.transpose() * R_BP - Eigen::Matrix3d::Identity()).norm(), 1e-15);
+  EXPECT_NEAR(R_BP.determinant(), 1.0, 1e-15);
+  EXPECT_EQ(R_BP.col(0), Eigen::Vector3d::UnitX());
+  EXPECT_EQ(R_BP.col(2), Eigen::Vector3d::UnitY());
+}
+
+TEST(TerrainFollower, GroundBelowIsTheSinglePlaneAtMinusPitch) {
+  // Exact flow, exact band rule, exact fit: the fitted P-frame plane is theta_P = -pitch,
+  // psi_P = 0 and mu = v / h (1.5 mu3), to rounding.
+  constexpr double kTol = 1e-12;
+  const SphereGrid grid(64, 32);
+  const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
+  const double h = 1.7, v = 2.0;
+  for (double pitch : {-0.6, -0.1, 0.0, 0.3, 0.9}) {
+    const Vehicle3DState s{Eigen::Vector3d(0, 0, h), 0.4, pitch};
+    const SphereFlow f = SampleSphereFlow(grid, Vehicle3D::Orientation_WB(s) * R_BP, s.p_W,
+                                          Eigen::Vector3d(v, 0, 0), FlatGround());
+    const SphereKappa k = ComputeKappa(f, BandQuadratureWeights(grid));
+    EXPECT_NEAR(WrapPi(k.theta_fit_rad + pitch), 0.0, kTol) << pitch;
+    EXPECT_NEAR(k.psi_fit_rad, 0.0, kTol);
+    EXPECT_NEAR(1.5 * k.mu3_per_s, v / h, kTol);
+  }
+}
+
+TEST(TerrainFollower, PitchCommandIsMinusTheGradientOfTheCostInPitch) {
+  // E_P measured by flying the body at pitch +- h over flat ground: the P-frame q equals
+  // dE/d(pitch) (theta_P = -pitch), so the pitch-rate command -q descends E.
+  constexpr double kH = 1e-5, kTol = 2e-8;  // central differences, as in 2D
+  const SphereGrid grid(64, 32);
+  const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
+  const std::vector<double> w = BandQuadratureWeights(grid);
+  auto kappa_at = [&](double pitch) {
+    const Vehicle3DState s{Eigen::Vector3d(0, 0, 1.3), 0.0, pitch};
+    return ComputeKappa(SampleSphereFlow(grid, Vehicle3D::Orientation_WB(s) * R_BP, s.p_W,
+                                         Eigen::Vector3d::UnitX(), FlatGround()), w);
+  };
+  for (double pitch : {-0.7, -0.2, 0.1, 0.5}) {
+    for (double theta_r : {0.0, 0.4, -0.3}) {
+      const double q = EvaluateReference3D(grid, kappa_at(pitch), theta_r, 0.0).q;
+      const double dE_dpitch = (EvaluateReference3D(grid, kappa_at(pitch + kH), theta_r, 0.0).cost -
+                                EvaluateReference3D(grid, kappa_at(pitch - kH), theta_r, 0.0).cost) /
+                               (2 * kH);
+      EXPECT_NEAR(q, dE_dpitch, kTol) << "pitch=" << pitch << " theta_r=" << theta_r;
+    }
+  }
+}
+
+TEST(TerrainFollower, ResampledFlowMatchesDirectSampling) {
+  // Bilinear interpolation on a 128 x 64 grid (step 0.05 rad) of a field with curvature
+  // ~ flow / rad^2: error ~ step^2 / 8 * |flow''| relative, a few 1e-3; the ground's
+  // horizon kink adds an O(step) error on the rays next to it, so compare the band
+  // integrals (kappa) that the controller uses rather than single rays.
+  const SphereGrid grid_B(128, 64), grid_P(64, 32);
+  const Vehicle3DState s{Eigen::Vector3d(0, 0, 1.0), 0.3, 0.2};
+  const Eigen::Matrix3d R_WB = Vehicle3D::Orientation_WB(s);
+  const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
+  const Eigen::Vector3d v(1, 0, 0);
+  const SphereFlow flow_B = SampleSphereFlow(grid_B, R_WB, s.p_W, v, FlatGround());
+  const SphereFlow resampled = ResampleSphereFlow(flow_B, R_BP, grid_P);
+  const SphereFlow direct = SampleSphereFlow(grid_P, R_WB * R_BP, s.p_W, v, FlatGround());
+  const std::vector<double> w = BandQuadratureWeights(grid_P);
+  const SphereKappa kr = ComputeKappa(resampled, w), kd = ComputeKappa(direct, w);
+  ASSERT_EQ(kr.usable_count, grid_P.n_azimuth());
+  EXPECT_NEAR(kr.mu3_per_s, kd.mu3_per_s, 0.01 * kd.mu3_per_s);
+  EXPECT_NEAR(kr.theta_fit_rad, kd.theta_fit_rad, 0.01);
+  for (std::size_t i = 0; i < grid_P.n_azimuth(); ++i) {
+    EXPECT_LT((kr.kappa_S[i] - kd.kappa_S[i]).norm(), 0.01 * kd.mu3_per_s) << i;
+  }
+  // Invalid input samples make their neighbourhood invalid, not zero.
+  SphereFlow holed = flow_B;
+  holed.valid[grid_B.index(0, 32)] = 0;
+  const SphereFlow r2 = ResampleSphereFlow(holed, R_BP, grid_P);
+  EXPECT_LT(std::count(r2.valid.begin(), r2.valid.end(), 0), 8);
+  EXPECT_GT(std::count(r2.valid.begin(), r2.valid.end(), 0), 0);
+}
+
+FlightLog3D FlyTerrain(const AnalyticScene3D& scene, double h0, double pitch0) {
+  FlightOptions3D o;
+  o.n_azimuth = 32;
+  o.n_elevation = 16;
+  o.duration_s = 40.0;
+  o.steer_yaw = false;
+  o.steer_pitch = true;
+  o.terrain.plane.mu_ref_per_s = 1.0;  // 1 m at 1 m/s
+  o.terrain.plane.steering_gain_per_s = 0.5;
+  return FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d(0, 0, h0), 0.0, pitch0}, o);
+}
+
+// Clearance range over the second half of a flight.
+std::pair<double, double> LateClearance(const FlightLog3D& log) {
+  double lo = 1e9, hi = -1e9;
+  const double t_end = log.samples.back().t_s;
+  for (const auto& f : log.samples) {
+    if (f.t_s < t_end / 2) continue;
+    lo = std::min(lo, f.clearance_m);
+    hi = std::max(hi, f.clearance_m);
+  }
+  return {lo, hi};
+}
+
+TEST(TerrainFollower, HoldsTheDesiredHeightOverFlatAndSlopedGround) {
+  // A plane is the exact model: the height converges to mu_r-defined 1 m.
+  constexpr double kTol_m = 0.01;
+  for (double slope : {0.0, 0.2, -0.3}) {
+    AnalyticScene3D scene;
+    scene.planes.push_back({Eigen::Vector3d(slope, 0, -1).normalized(), 0.0});
+    for (double pitch0 : {-0.3, 0.0, 0.4}) {
+      const FlightLog3D log = FlyTerrain(scene, 2.0, pitch0);
+      ASSERT_FALSE(log.collided) << slope << " " << pitch0;
+      const auto [lo, hi] = LateClearance(log);
+      EXPECT_NEAR(lo, 1.0, kTol_m) << "slope=" << slope << " pitch0=" << pitch0;
+      EXPECT_NEAR(hi, 1.0, kTol_m) << "slope=" << slope << " pitch0=" << pitch0;
+      // Flying parallel to the slope: pitch = atan(slope).
+      EXPECT_NEAR(log.samples.back().state.pitch_rad, std::atan(slope), 0.01);
+    }
+  }
+}
+
+TEST(TerrainFollower, KeepsClearanceWithinBoundsOverUndulatingGround) {
+  // z = 0.5 sin(2 pi x / 10): slopes up to 0.31. The law sees a locally planar ground,
+  // so it lags the undulation; measured late clearance [0.92, 1.09] m for 1 m desired.
+  // Bound: within 20 % of the desired height, and never a collision.
+  AnalyticScene3D scene;
+  scene.sinusoid = true;
+  scene.sinusoid_amplitude_m = 0.5;
+  scene.sinusoid_wavelength_m = 10.0;
+  const FlightLog3D log = FlyTerrain(scene, 2.0, 0.0);
+  ASSERT_FALSE(log.collided);
+  const auto [lo, hi] = LateClearance(log);
+  EXPECT_GT(lo, 0.8);
+  EXPECT_LT(hi, 1.2);
+  EXPECT_GT(hi - lo, 0.02) << "the undulation should show in the clearance";
+}
+
+TEST(WallTerrainFollower, FollowsAWallAndTheGroundBelowItAtOnce) {
+  // Wall y = 2 on the left and ground z = 0; desired 2 m from the wall, 1 m above the
+  // ground. Where rays see both surfaces their contributions do not add (the nearer
+  // hides the farther), which couples the two laws: measured steady state 1.32 m from
+  // the wall and 0.81 m above the ground (docs/paper-3d.md). Bound: no collision, both
+  // clearances steady within 0.02 m and within 40 % of the desired values.
+  AnalyticScene3D scene = FlatGround();
+  scene.planes.push_back({Eigen::Vector3d(0, 1, 0), 2.0});
+  FlightOptions3D o;
+  o.n_azimuth = 32;
+  o.n_elevation = 16;
+  o.duration_s = 60.0;
+  o.steer_yaw = true;
+  o.steer_pitch = true;
+  o.wall.mu_ref_per_s = 0.5;
+  o.wall.steering_gain_per_s = 0.5;
+  o.terrain.plane.mu_ref_per_s = 1.0;
+  o.terrain.plane.steering_gain_per_s = 0.5;
+  const FlightLog3D log = FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d(0, 0, 1.0), 0.0, 0.0}, o);
+  ASSERT_FALSE(log.collided);
+  double wlo = 1e9, whi = -1e9, glo = 1e9, ghi = -1e9;
+  for (const auto& f : log.samples) {
+    if (f.t_s < 30) continue;
+    const double wall = 2.0 - f.state.p_W.y(), ground = f.state.p_W.z();
+    wlo = std::min(wlo, wall), whi = std::max(whi, wall), glo = std::min(glo, ground), ghi = std::max(ghi, ground);
+  }
+  EXPECT_LT(whi - wlo, 0.02);
+  EXPECT_LT(ghi - glo, 0.02);
+  EXPECT_NEAR(0.5 * (wlo + whi), 2.0, 0.8);
+  EXPECT_NEAR(0.5 * (glo + ghi), 1.0, 0.4);
+  EXPECT_LT(std::abs(std::sin(log.samples.back().state.yaw_rad)), 0.01);  // parallel to the wall
+}
+
+}  // namespace
+}  // namespace wallflow::control
