@@ -1,0 +1,135 @@
+#pragma once
+/// \file
+/// Renders a Scene through a camera model: an 8-bit image (BGR and grey), the
+/// range along each ray (depth), and a mask of textured surface.
+///
+/// The camera sits at the body origin, rotated by R_BC (vision::CameraRig), so
+/// X_WC = X_WB * (R_BC, 0). Rays are precomputed once per camera (RayTable) and
+/// rendered in fixed 16x16-pixel tiles on all cores (oneTBB); every pixel is a
+/// function of its own ray only, so the output is bit-identical whatever the
+/// number of threads.
+///
+/// Shading: colour = surface colour x Lambert term, with a fixed world-frame
+/// directional light (two-sided: |n . l|), so orientation shows and a surface's
+/// brightness does not change as the camera moves (brightness constancy):
+/// - Material.texture: the image, UV-mapped (OpenGL convention, t = 0 at the
+///   image's bottom), trilinear mip-mapped by the pixel's footprint;
+/// - Material.procedural: multi-octave gradient noise on the surface's (u, v) in
+///   metres (the mesh's uvs; a planar projection of the hit point along the
+///   dominant normal axis where a mesh has none), baked into a periodic
+///   mip-mapped tile and filtered by the same footprint, times the albedo;
+/// - otherwise (including textureless): flat albedo.
+/// The footprint of a pixel is range x (pixel angle) / |cos(incidence)|, the
+/// major axis of its ellipse on the surface (isotropic filtering, as OpenGL's
+/// non-anisotropic mip-mapping does: grazing surfaces blur rather than alias).
+/// Sky (no hit) is a constant flat grey.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <span>
+#include <vector>
+
+#include "render/scene.h"
+#include "render/texture.h"
+#include "vision/camera_model.h"
+
+namespace wallflow::render {
+
+/// The unit rays of a camera, in C and per pixel, computed once.
+class RayTable {
+ public:
+  /// Tile side in pixels for rendering.
+  static constexpr int kTile = 16;
+
+  explicit RayTable(const vision::CameraRig& rig);
+
+  const vision::CameraRig& rig() const { return rig_; }
+  const vision::CameraModel& model() const { return rig_.model; }
+  int width() const { return rig_.model.width(); }
+  int height() const { return rig_.model.height(); }
+  /// Pixel index = row * width + col.
+  bool has_ray(int index) const { return has_ray_[index] != 0; }
+  /// Unit ray in C through the centre of pixel `index` (zero if !has_ray).
+  const Eigen::Vector3f& ray_C(int index) const { return rays_C_[index]; }
+  /// The pixel's angular size in radians: the larger of the angles between the
+  /// rays through the midpoints of its opposite edges.
+  float pixel_angle_rad(int index) const { return pixel_angle_rad_[index]; }
+
+  /// Tiles in row-major tile order; each holds the indices of its pixels that
+  /// have rays.
+  int num_tiles() const { return static_cast<int>(tile_begin_.size()) - 1; }
+  std::span<const int> tile_pixels(int tile) const {
+    return {tile_pixels_.data() + tile_begin_[tile],
+            static_cast<std::size_t>(tile_begin_[tile + 1] - tile_begin_[tile])};
+  }
+
+ private:
+  vision::CameraRig rig_;
+  std::vector<Eigen::Vector3f> rays_C_;
+  std::vector<std::uint8_t> has_ray_;
+  std::vector<float> pixel_angle_rad_;
+  std::vector<int> tile_begin_;
+  std::vector<int> tile_pixels_;
+};
+
+struct RenderOptions {
+  /// Mip-map textures by the pixel footprint (anti-aliasing). false samples
+  /// level 0 bilinearly: aliased, for measuring what filtering buys.
+  bool filter_textures = true;
+  float sky_grey = 0.8f;  ///< Flat sky value in [0, 1].
+  float ambient = 0.4f;   ///< Lambert: ambient + (1 - ambient) |n . l|.
+  Eigen::Vector3f light_dir_W = Eigen::Vector3f(0.3f, 0.5f, 0.81f).normalized();
+};
+
+/// One rendered view. Pixels without a ray (outside a fisheye's image circle)
+/// are black, +inf depth, not textured.
+struct RenderedFrame {
+  cv::Mat bgr;       ///< CV_8UC3, linear values x 255, rounded.
+  cv::Mat grey;      ///< CV_8UC1, 0.114 B + 0.587 G + 0.299 R of the unrounded colour.
+  cv::Mat depth_m;   ///< CV_32FC1, range along each pixel's unit ray, +inf on a miss.
+  cv::Mat textured;  ///< CV_8UC1, 255 where the hit surface is not textureless, 0 elsewhere/sky.
+};
+
+/// Renders one Scene through one camera. Holds a reference to the scene (which
+/// must outlive it) and the textures of its materials (decoded once). Render is
+/// const and may be called from several threads. Move-only (owns texture pyramids).
+class Renderer {
+ public:
+  /// Throws std::invalid_argument if a material's procedural feature size is
+  /// not > 0. A material naming a texture_source without a texture (a missing
+  /// file let through by --allow-missing-textures) renders flat.
+  Renderer(const Scene& scene, const vision::CameraRig& rig, const RenderOptions& options = {});
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) = delete;
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+  ~Renderer();
+
+  /// Renders the view from body pose X_WB. Throws std::invalid_argument if the
+  /// pose is not finite.
+  RenderedFrame Render(const Eigen::Isometry3d& X_WB) const;
+
+  /// Depth only (no shading), e.g. for occlusion tests in frame 2.
+  cv::Mat RenderDepth(const Eigen::Isometry3d& X_WB) const;
+
+  const RayTable& rays() const { return *rays_; }
+  const RenderOptions& options() const { return options_; }
+
+ private:
+  struct Shading;
+  const Scene* scene_;
+  RenderOptions options_;
+  std::unique_ptr<RayTable> rays_;
+  std::unique_ptr<Shading> shading_;
+};
+
+/// X_WB from position (m) and Z-Y-X Euler angles (rad): R_WB = Rz(yaw) Ry(pitch)
+/// Rx(roll) in the FLU body (positive pitch about +y_B tilts the nose down).
+Eigen::Isometry3d BodyPose(const Eigen::Vector3d& p_WB, double yaw_rad, double pitch_rad = 0.0,
+                           double roll_rad = 0.0);
+
+}  // namespace wallflow::render

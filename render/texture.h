@@ -1,0 +1,86 @@
+#pragma once
+/// \file
+/// Textures for the renderer: mip-mapped images sampled trilinearly by a pixel
+/// footprint, and the procedural texture baked into a periodic mip-mapped tile.
+///
+/// Filtering matters for optic flow: a texture sampled below its Nyquist rate
+/// shimmers as the camera moves, and shimmer is false flow. Sampling level
+/// log2(footprint) of a box-filtered pyramid keeps each pixel's value the mean of
+/// the texture over (roughly) its footprint.
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "render/mesh.h"
+
+namespace wallflow::render {
+
+/// A mip-mapped texture: 3 float channels (B, G, R) in [0, 1], repeat
+/// addressing. Texture coordinates (s, t) follow the OpenGL/assimp convention:
+/// s = 0 the image's left edge, t = 0 its BOTTOM edge (t = 1 the top row), one
+/// unit the whole image. Immutable once built; safe to sample from many threads.
+class MipTexture {
+ public:
+  /// From an 8-bit image: CV_8UC3 (BGR), CV_8UC4 (BGRA, alpha ignored) or
+  /// CV_8UC1 (grey). Throws std::invalid_argument on an empty image or another type.
+  explicit MipTexture(const cv::Mat& image);
+
+  /// From a float image CV_32FC3 (BGR) or CV_32FC1 with values in [0, 1].
+  static MipTexture FromFloat(const cv::Mat& image);
+
+  int width() const { return levels_.front().width; }
+  int height() const { return levels_.front().height; }
+  int num_levels() const { return static_cast<int>(levels_.size()); }
+
+  /// Trilinear sample at (s, t). footprint_texels is the width of the pixel's
+  /// footprint in level-0 texels; <= 1 samples level 0 bilinearly.
+  Eigen::Vector3f Sample(float s, float t, float footprint_texels) const;
+
+  /// Bilinear sample of one pyramid level (level clamped to the valid range).
+  Eigen::Vector3f SampleLevel(float s, float t, int level) const;
+
+ private:
+  struct Level {
+    int width = 0;
+    int height = 0;
+    std::vector<float> bgr;  ///< Row-major, 3 floats per texel, row 0 = top.
+  };
+  MipTexture() = default;
+  void BuildPyramid();
+  std::vector<Level> levels_;
+};
+
+/// The procedural texture of a Material baked into one periodic tile: multi-
+/// octave gradient (Perlin) noise, deterministic in (feature_size_m, seed).
+/// The tile repeats every period_m() metres in both surface coordinates.
+class ProceduralTile {
+ public:
+  /// Throws std::invalid_argument if feature_size_m is not finite and > 0.
+  explicit ProceduralTile(const ProceduralTexture& procedural);
+  /// Grey value in [0, 1] (replicated in 3 channels) at surface coordinates
+  /// (u, v) in metres, filtered over a footprint of footprint_m metres.
+  Eigen::Vector3f Sample(double u_m, double v_m, double footprint_m) const {
+    return texture_.Sample(static_cast<float>(u_m * inv_period_), static_cast<float>(v_m * inv_period_),
+                           static_cast<float>(footprint_m * texels_per_m_));
+  }
+  double period_m() const { return period_m_; }
+  double texels_per_m() const { return texels_per_m_; }
+  const MipTexture& texture() const { return texture_; }
+
+  /// Texels per side of the tile and coarsest features per period.
+  static constexpr int kResolution = 512;
+  static constexpr int kFeaturesPerPeriod = 8;
+
+ private:
+  double period_m_;
+  double inv_period_;
+  double texels_per_m_;
+  MipTexture texture_;
+};
+
+/// The unfiltered multi-octave noise the tile is baked from, at tile coordinates
+/// (x, y) in [0, 1) (periodic): value in [0, 1]. For tests.
+float ProceduralNoise(double x, double y, std::uint32_t seed);
+
+}  // namespace wallflow::render
