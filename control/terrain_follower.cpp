@@ -26,49 +26,82 @@ Eigen::Matrix3d PitchFrame_R_BP() {
   return R_BP;
 }
 
-SphereFlow ResampleSphereFlow(const SphereFlow& flow_A, const Eigen::Matrix3d& R_AS,
-                              const SphereGrid& grid_S) {
-  const SphereGrid& ga = flow_A.grid;
-  if (flow_A.flow_B.size() != ga.size() || flow_A.valid.size() != ga.size()) {
-    throw std::invalid_argument("ResampleSphereFlow: " + std::to_string(flow_A.flow_B.size()) +
-                                " vectors for a grid of " + std::to_string(ga.size()));
-  }
-  const auto na = static_cast<long>(ga.n_azimuth()), ne = static_cast<long>(ga.n_elevation());
-  SphereFlow out(grid_S.n_azimuth(), grid_S.n_elevation());
-  const Eigen::Matrix3d R_SA = R_AS.transpose();
+SphereResampler::SphereResampler(const SphereGrid& grid_A, const Eigen::Matrix3d& R_AS,
+                                 const SphereGrid& grid_S)
+    : grid_A_(grid_A), grid_S_(grid_S), R_AS_(R_AS), index_(4 * grid_S.size()),
+      weight_(4 * grid_S.size()) {
+  const auto na = static_cast<long>(grid_A.n_azimuth()), ne = static_cast<long>(grid_A.n_elevation());
   for (std::size_t j = 0; j < grid_S.n_elevation(); ++j) {
     for (std::size_t i = 0; i < grid_S.n_azimuth(); ++i) {
       const Eigen::Vector3d g_A = R_AS * grid_S.ray_B(i, j);
       const double alpha = WrapTwoPi(std::atan2(g_A.y(), g_A.x()));
       const double beta = std::asin(std::clamp(g_A.z(), -1.0, 1.0));
-      const double u = alpha / ga.azimuth_step_rad() - 0.5;
-      const double v = (beta + kPi / 2) / ga.elevation_step_rad() - 0.5;
+      const double u = alpha / grid_A.azimuth_step_rad() - 0.5;
+      const double v = (beta + kPi / 2) / grid_A.elevation_step_rad() - 0.5;
       const double uf = std::floor(u), vf = std::floor(v);
       const double fu = u - uf;
       double fv = v - vf;
       const long i0 = ((static_cast<long>(uf) % na) + na) % na, i1 = (i0 + 1) % na;
       long j0 = static_cast<long>(vf), j1 = j0 + 1;
+      // Beyond the first and last rings the field is held constant (clamped).
       if (j0 < 0) { j0 = j1 = 0; fv = 0; }
       if (j1 > ne - 1) { j0 = j1 = ne - 1; fv = 0; }
-      const std::array<std::size_t, 4> idx = {
-          ga.index(static_cast<std::size_t>(i0), static_cast<std::size_t>(j0)),
-          ga.index(static_cast<std::size_t>(i1), static_cast<std::size_t>(j0)),
-          ga.index(static_cast<std::size_t>(i0), static_cast<std::size_t>(j1)),
-          ga.index(static_cast<std::size_t>(i1), static_cast<std::size_t>(j1))};
-      const std::array<double, 4> w = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
+      const std::size_t s = 4 * grid_S.index(i, j);
+      const auto I = [&](long a, long b) {
+        return grid_A.index(static_cast<std::size_t>(a), static_cast<std::size_t>(b));
+      };
+      index_[s] = I(i0, j0), index_[s + 1] = I(i1, j0), index_[s + 2] = I(i0, j1), index_[s + 3] = I(i1, j1);
+      weight_[s] = (1 - fu) * (1 - fv), weight_[s + 1] = fu * (1 - fv);
+      weight_[s + 2] = (1 - fu) * fv, weight_[s + 3] = fu * fv;
+    }
+  }
+}
+
+SphereFlow SphereResampler::Resample(const SphereFlow& flow_A) const {
+  const SphereGrid& ga = flow_A.grid;
+  if (ga.n_azimuth() != grid_A_.n_azimuth() || ga.n_elevation() != grid_A_.n_elevation() ||
+      flow_A.flow_B.size() != ga.size() || flow_A.valid.size() != ga.size()) {
+    throw std::invalid_argument("SphereResampler: flow of " + std::to_string(flow_A.flow_B.size()) +
+                                " samples on a " + std::to_string(ga.n_azimuth()) + "x" +
+                                std::to_string(ga.n_elevation()) + " grid, expected " +
+                                std::to_string(grid_A_.n_azimuth()) + "x" +
+                                std::to_string(grid_A_.n_elevation()));
+  }
+  SphereFlow out(grid_S_.n_azimuth(), grid_S_.n_elevation());
+  const Eigen::Matrix3d R_SA = R_AS_.transpose();
+  for (std::size_t j = 0; j < grid_S_.n_elevation(); ++j) {
+    for (std::size_t i = 0; i < grid_S_.n_azimuth(); ++i) {
+      const std::size_t t = grid_S_.index(i, j), s = 4 * t;
       bool ok = true;
       Eigen::Vector3d f = Eigen::Vector3d::Zero();
-      for (int k = 0; k < 4; ++k) {
-        if (w[k] == 0.0) continue;
-        if (!flow_A.valid[idx[k]]) { ok = false; break; }
-        f += w[k] * flow_A.flow_B[idx[k]];
+      for (std::size_t k = s; k < s + 4; ++k) {
+        if (weight_[k] == 0.0) continue;
+        if (!flow_A.valid[index_[k]]) {
+          ok = false;
+          break;
+        }
+        f += weight_[k] * flow_A.flow_B[index_[k]];
       }
-      const std::size_t s = grid_S.index(i, j);
-      out.valid[s] = ok ? 1 : 0;
-      out.flow_B[s] = ok ? Eigen::Vector3d(R_SA * (f - f.dot(g_A) * g_A)) : Eigen::Vector3d::Zero();
+      if (!ok) {
+        out.valid[t] = 0;
+        out.flow_B[t] = Eigen::Vector3d::Zero();
+        continue;
+      }
+      // Interpolated tangent vectors leave the tangent plane slightly: project back.
+      const Eigen::Vector3d g_A = R_AS_ * grid_S_.ray_B(i, j);
+      out.flow_B[t] = R_SA * (f - f.dot(g_A) * g_A);
     }
   }
   return out;
+}
+
+SphereFlow ResampleSphereFlow(const SphereFlow& flow_A, const Eigen::Matrix3d& R_AS,
+                              const SphereGrid& grid_S) {
+  if (flow_A.flow_B.size() != flow_A.grid.size() || flow_A.valid.size() != flow_A.grid.size()) {
+    throw std::invalid_argument("ResampleSphereFlow: " + std::to_string(flow_A.flow_B.size()) +
+                                " vectors for a grid of " + std::to_string(flow_A.grid.size()));
+  }
+  return SphereResampler(flow_A.grid, R_AS, grid_S).Resample(flow_A);
 }
 
 TerrainFollower::TerrainFollower(const SphereGrid& grid_P, const TerrainFollowerParams& params)

@@ -39,6 +39,21 @@ Eigen::Matrix3d PitchFrame_R_BP();
 SphereFlow ResampleSphereFlow(const SphereFlow& flow_A, const Eigen::Matrix3d& R_AS,
                               const SphereGrid& grid_S);
 
+/// The same resampling with its map (neighbours and weights of every target sample)
+/// computed once, for a fixed source grid, rotation and target grid.
+class SphereResampler {
+ public:
+  SphereResampler(const SphereGrid& grid_A, const Eigen::Matrix3d& R_AS, const SphereGrid& grid_S);
+  /// Throws std::invalid_argument if flow_A's grid is not the constructor's grid_A.
+  SphereFlow Resample(const SphereFlow& flow_A) const;
+
+ private:
+  SphereGrid grid_A_, grid_S_;
+  Eigen::Matrix3d R_AS_;
+  std::vector<std::size_t> index_;  ///< 4 per target sample
+  std::vector<double> weight_;      ///< 4 per target sample, zero weights skipped
+};
+
 /// Parameters: the plane construction's (side is forced to kLeft: ground below),
 /// mu_ref = v_nominal / h_desired.
 struct TerrainFollowerParams {
