@@ -3,7 +3,7 @@
 file(GLOB loop_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/loop/*.cpp)
 wallflow_library(loop SOURCES ${loop_sources}
   PUBLIC_DEPS wallflow::control wallflow::vision wallflow::render wallflow::worlds
-              nlohmann_json::nlohmann_json fmt::fmt yaml-cpp
+              nlohmann_json::nlohmann_json fmt::fmt yaml-cpp CLI11::CLI11
   PRIVATE_DEPS TBB::tbb)
 
 file(GLOB cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)

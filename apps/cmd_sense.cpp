@@ -1,0 +1,110 @@
+// `wallflow sense`: one measurement of the circle flow at a pose in a world.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "apps/commands.h"
+#include "apps/loop/closed_loop.h"
+#include "apps/loop/outputs.h"
+#include "apps/loop/parse.h"
+#include "apps/loop/sense_run.h"
+
+namespace wallflow::apps {
+namespace {
+
+struct SenseArgs {
+  std::string config, world = "corner_room", pose, velocity, angular_velocity, sensor = "ideal",
+                      bearings = "80", flow_noise, flow_noise_rel, seed = "1", side = "auto",
+                      distance, out;
+};
+
+void Run(const SenseArgs& a) {
+  loop::SenseConfig c;
+  c.world = a.world;
+  const auto p = loop::ParseList(a.pose, "--pose", 4, 6, 3);
+  c.p_WB = Eigen::Vector3d(p[0], p[1], p[2]);
+  c.yaw_rad = p[3];
+  if (p.size() > 4) c.pitch_rad = p[4];
+  if (p.size() > 5) c.roll_rad = p[5];
+  c.speed_m_per_s = loop::ParseFinite(a.velocity, "--velocity");
+  if (!a.angular_velocity.empty()) {
+    const auto w = loop::ParseList(a.angular_velocity, "--angular-velocity", 3, 3);
+    c.w_WB_B = Eigen::Vector3d(w[0], w[1], w[2]);
+  }
+  c.sensor = a.sensor;
+  const double n = loop::ParseFinite(a.bearings, "--bearings");
+  if (n < 4 || n != static_cast<double>(static_cast<long long>(n)) ||
+      static_cast<long long>(n) % 4 != 0 || n > 1e6) {
+    throw std::invalid_argument("--bearings: must be a positive multiple of 4 (got '" + a.bearings + "')");
+  }
+  c.sensor_params.bearings = static_cast<std::size_t>(n);
+  if (!a.flow_noise.empty()) {
+    c.sensor_params.noise_sigma_rad_per_s = loop::ParseFinite(a.flow_noise, "--flow-noise");
+  }
+  if (!a.flow_noise_rel.empty()) {
+    c.sensor_params.noise_rel = loop::ParseFinite(a.flow_noise_rel, "--flow-noise-rel");
+  }
+  const double seed = loop::ParseFinite(a.seed, "--seed");
+  if (seed < 0 || seed != static_cast<double>(static_cast<std::uint64_t>(seed))) {
+    throw std::invalid_argument("--seed: expected a non-negative integer (got '" + a.seed + "')");
+  }
+  c.seed = static_cast<std::uint64_t>(seed);
+  c.follower.side = loop::ParseWallSide(a.side, "--side");
+  if (a.distance.empty()) {
+    c.follower.distance_control = false;
+  } else {
+    const double d = loop::ParseFinite(a.distance, "--distance");
+    if (!(d > 0)) throw std::invalid_argument("--distance: must be > 0 (got '" + a.distance + "')");
+    c.follower.distance_control = true;
+    c.follower.mu_ref_per_s = std::abs(c.speed_m_per_s) / d;
+    if (!(c.follower.mu_ref_per_s > 0)) {
+      throw std::invalid_argument("--distance needs a non-zero --velocity");
+    }
+  }
+  const loop::SenseResult r = loop::Sense(c);
+  const std::filesystem::path out_dir =
+      a.out.empty() ? loop::DefaultOutDir("sense") : std::filesystem::path(a.out);
+  loop::OutputDir out(out_dir);
+  loop::WriteSenseOutputs(c, r, out);
+  out.Commit();
+  std::printf("%s: mu = %.6g 1/s, q = %.6g rad/s, E = %.6g, theta_r = %.6g rad, valid %.3f\n",
+              out_dir.string().c_str(), r.command.mu_per_s, r.command.q, r.command.cost,
+              r.command.theta_ref_rad, r.measurement.flow.valid_fraction());
+}
+
+}  // namespace
+
+void AddSenseCommand(CLI::App& app) {
+  auto a = std::make_shared<SenseArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "sense",
+      "Make one measurement of the translational optic flow on the horizontal circle of\n"
+      "bearings at a pose in a world (ideal sensor: ray-cast ranges, exact flow; rotation\n"
+      "removed exactly), and run the 2D wall follower on it.\n"
+      "Writes circle.csv (alpha_rad,flow,valid; rad/s, anticlockwise positive) and\n"
+      "summary.json (mu, q, E, theta_r, valid fraction) into --out.\n"
+      "Example: wallflow sense --world long_wall --pose 0,0,1,0 --velocity 1 --out runs/s1");
+  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  sub->add_option("--world", a->world, "Built-in world name or a mesh/YAML scene file")
+      ->capture_default_str();
+  sub->add_option("--pose", a->pose,
+                  "X,Y,Z,YAW[,PITCH,ROLL] (m, rad or deg suffix); R_WB = Rz(yaw) Ry(-pitch) Rx(roll)")
+      ->required();
+  sub->add_option("--velocity", a->velocity, "Body speed V along body x (m/s)")->required();
+  sub->add_option("--angular-velocity", a->angular_velocity,
+                  "WX,WY,WZ body rates (rad/s); the ideal sensor derotates exactly");
+  sub->add_option("--sensor", a->sensor, "ideal (rendered: a later release)")->capture_default_str();
+  sub->add_option("--bearings", a->bearings, "Number of bearings N (multiple of 4)")
+      ->capture_default_str();
+  sub->add_option("--flow-noise", a->flow_noise, "Gaussian flow noise sigma (rad/s)");
+  sub->add_option("--flow-noise-rel", a->flow_noise_rel, "Noise sigma as a fraction of mean |flow|");
+  sub->add_option("--seed", a->seed, "Seed of the noise")->capture_default_str();
+  sub->add_option("--side", a->side, "left, right or auto")->capture_default_str();
+  sub->add_option("--distance", a->distance,
+                  "Desired wall distance (m): enables distance regulation in theta_r");
+  sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
+  sub->callback([a] { Run(*a); });
+}
+
+}  // namespace wallflow::apps

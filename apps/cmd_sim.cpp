@@ -1,0 +1,144 @@
+// `wallflow sim`: the 2D closed loop on the ideal sensor.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "apps/commands.h"
+#include "apps/loop/outputs.h"
+#include "apps/loop/parse.h"
+#include "apps/loop/progress.h"
+#include "apps/loop/sim_run.h"
+#include "worlds/world.h"
+
+namespace wallflow::apps {
+namespace {
+
+struct SimArgs {
+  std::string config, world = "corner_room", start, height = "1", duration = "60s", seed = "1",
+                      speed = "1", rate = "20", distance = "1", gain = "1", side = "auto",
+                      bearings = "80", flow_noise, flow_noise_rel, radius = "0.2",
+                      sensor = "ideal", out, log_every = "1", steering_gain = "1",
+                      max_yaw_rate = "0";
+  bool no_distance_control = false, no_progress = false, no_map = false;
+};
+
+std::string WorldList() {
+  std::string s;
+  for (const auto& n : worlds::BuiltinWorldNames()) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+std::uint64_t ParseCount(const std::string& text, const char* option, bool allow_zero) {
+  const double v = loop::ParseFinite(text, option);
+  if (v != static_cast<double>(static_cast<std::uint64_t>(v < 0 ? 0 : v)) || v < 0 ||
+      (!allow_zero && v == 0) || v > 1e15) {
+    throw std::invalid_argument(std::string(option) + ": expected a " +
+                                (allow_zero ? "non-negative" : "positive") + " integer (got '" +
+                                text + "')");
+  }
+  return static_cast<std::uint64_t>(v);
+}
+
+void Run(const SimArgs& a) {
+  loop::SimConfig c;
+  c.world = a.world;
+  if (!a.start.empty()) {
+    const auto v = loop::ParseList(a.start, "--start", 3, 3, 2);
+    c.start = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  c.height_m = loop::ParseFinite(a.height, "--height");
+  c.duration_s = loop::ParseDurationS(a.duration, "--duration");
+  c.seed = ParseCount(a.seed, "--seed", true);
+  c.speed_m_per_s = loop::ParseFinite(a.speed, "--speed");
+  c.rate_hz = loop::ParseFinite(a.rate, "--rate");
+  c.distance_m = loop::ParseFinite(a.distance, "--distance");
+  c.gain_k_s = loop::ParseFinite(a.gain, "--gain");
+  c.distance_control = !a.no_distance_control;
+  c.side = loop::ParseWallSide(a.side, "--side");
+  c.bearings = ParseCount(a.bearings, "--bearings", false);
+  if (!a.flow_noise.empty()) c.flow_noise_rad_per_s = loop::ParseFinite(a.flow_noise, "--flow-noise");
+  if (!a.flow_noise_rel.empty()) {
+    c.flow_noise_rel = loop::ParseFinite(a.flow_noise_rel, "--flow-noise-rel");
+  }
+  c.radius_m = loop::ParseFinite(a.radius, "--radius");
+  c.steering_gain = loop::ParseFinite(a.steering_gain, "--steering-gain");
+  c.max_yaw_rate_rad_per_s = loop::ParseFinite(a.max_yaw_rate, "--max-yaw-rate");
+  c.sensor = a.sensor;
+
+  loop::SimRunOptions o;
+  o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
+  o.out_dir = a.out.empty() ? loop::DefaultOutDir("sim") : std::filesystem::path(a.out);
+  o.progress = !a.no_progress && loop::ProgressBar::StderrIsTerminal();
+  o.write_map = !a.no_map;
+  loop::InstallSigintHandler();
+  o.should_stop = [] { return loop::SigintRequested(); };
+
+  loop::ValidateSimConfig(c);
+  const auto summary = loop::RunSim(c, o);
+  std::printf("%s: %lld steps, %.1f s simulated in %.2f s wall, %lld collisions, "
+              "min clearance %.3f m%s\n",
+              o.out_dir.string().c_str(), static_cast<long long>(summary["steps"].get<std::int64_t>()),
+              summary["sim_time_s"].get<double>(), summary["wall_time_s"].get<double>(),
+              static_cast<long long>(summary["collisions"].get<std::int64_t>()),
+              summary["min_clearance_m"].get<double>(),
+              summary["interrupted"].get<bool>() ? " (interrupted)" : "");
+}
+
+}  // namespace
+
+void AddSimCommand(CLI::App& app) {
+  auto a = std::make_shared<SimArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "sim",
+      "Fly the paper's 2D closed loop: a unicycle at constant speed, level at --height, steered\n"
+      "by the wide-field wall follower fed with exact translational optic flow at --bearings\n"
+      "equally spaced bearings (the ideal sensor), optionally with Gaussian noise.\n"
+      "Writes trajectory.csv, summary.json and map.png into --out.\n"
+      "A collision is counted when the vehicle's disc (--radius) touches a wall; the vehicle then\n"
+      "bounces (heading mirrored about the wall normal, pushed out) and flies on.\n"
+      "Ctrl-C stops cleanly: the outputs hold every completed step and \"interrupted\": true.\n"
+      "Example: wallflow sim --world corridor --duration 20min --distance 1.2 --out runs/c1");
+  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  sub->add_option("--world", a->world,
+                  "Built-in world (" + WorldList() + ") or a mesh/YAML scene file")
+      ->capture_default_str();
+  sub->add_option("--start", a->start,
+                  "Start pose X,Y,YAW (m, m, rad or deg suffix); default: the world's start");
+  sub->add_option("--height", a->height, "Flight height z (m)")->capture_default_str();
+  sub->add_option("--duration", a->duration, "Simulated time: 90s, 20min, 1.5h, 12h or seconds")
+      ->capture_default_str();
+  sub->add_option("--seed", a->seed, "Seed of the flow noise (integer)")->capture_default_str();
+  sub->add_option("--speed", a->speed, "Forward speed v (m/s), > 0")->capture_default_str();
+  sub->add_option("--rate", a->rate, "Control rate (Hz)")->capture_default_str();
+  sub->add_option("--distance", a->distance,
+                  "Desired wall distance d (m); sets mu_r = speed / distance")
+      ->capture_default_str();
+  sub->add_option("--gain", a->gain, "k (s) of the distance regulation theta_r = atan(k (mu_r - mu))")
+      ->capture_default_str();
+  sub->add_flag("--no-distance-control", a->no_distance_control,
+                "Pure wall tracking: theta_r = 0 (left) or pi (right), no distance regulation");
+  sub->add_option("--side", a->side,
+                  "Wall to follow: left (theta_r = 0), right (pi), auto (the smaller E)")
+      ->capture_default_str();
+  sub->add_option("--bearings", a->bearings, "Number of bearings N (multiple of 4)")
+      ->capture_default_str();
+  sub->add_option("--flow-noise", a->flow_noise, "Gaussian flow noise sigma (rad/s)");
+  sub->add_option("--flow-noise-rel", a->flow_noise_rel,
+                  "Gaussian flow noise sigma as a fraction of the mean |flow| of each measurement "
+                  "(the paper's 0.003/0.0258 = 0.116)");
+  sub->add_option("--radius", a->radius, "Vehicle radius for collisions (m)")->capture_default_str();
+  sub->add_option("--steering-gain", a->steering_gain, "yaw rate = gain * q")->capture_default_str();
+  sub->add_option("--max-yaw-rate", a->max_yaw_rate, "Yaw-rate limit (rad/s), 0 = none")
+      ->capture_default_str();
+  sub->add_option("--sensor", a->sensor, "Flow sensor: ideal (rendered: a later release)")
+      ->capture_default_str();
+  sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
+  sub->add_option("--log-every", a->log_every, "Write every n-th step to trajectory.csv")
+      ->capture_default_str();
+  sub->add_flag("--no-progress", a->no_progress, "No progress bar even on a terminal");
+  sub->add_flag("--no-map", a->no_map, "Skip map.png");
+  sub->callback([a] { Run(*a); });
+}
+
+}  // namespace wallflow::apps

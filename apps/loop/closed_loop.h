@@ -1,0 +1,108 @@
+#pragma once
+/// \file
+/// The 2D closed loop of the paper's simulator: a unicycle flying level at a
+/// fixed height through a world, the ideal circle-flow sensor, and the
+/// wide-field wall follower, stepped at a fixed control rate.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "apps/loop/ideal_sensor.h"
+#include "control/unicycle.h"
+#include "control/wall_follower_2d.h"
+#include "render/scene.h"
+#include "worlds/world.h"
+
+namespace wallflow::loop {
+
+/// Everything a 2D run is a function of (with the world). SI units.
+struct SimConfig {
+  std::string world = "corner_room";        ///< Built-in name or file path.
+  std::optional<Eigen::Vector3d> start;     ///< (x_W m, y_W m, yaw rad); default: the world's start.
+  double height_m = 1.0;                    ///< Flight height z_W.
+  double duration_s = 60.0;                 ///< Simulated time.
+  std::uint64_t seed = 1;                   ///< Seeds the flow noise (std::mt19937_64).
+  double speed_m_per_s = 1.0;               ///< Forward speed v along +x_B.
+  double rate_hz = 20.0;                    ///< Control rate; dt = 1 / rate.
+  double distance_m = 1.0;                  ///< Desired wall distance: mu_r = speed / distance.
+  double gain_k_s = 1.0;                    ///< k of theta_r = arctan(k (mu_r - mu)).
+  bool distance_control = true;             ///< false: theta_r = 0 or pi only.
+  control::WallSide side = control::WallSide::kAuto;
+  std::size_t bearings = 80;                ///< N, multiple of 4.
+  double flow_noise_rad_per_s = 0.0;        ///< Gaussian sigma, absolute.
+  double flow_noise_rel = 0.0;              ///< Gaussian sigma as a fraction of mean |flow|.
+  double radius_m = 0.2;                    ///< Vehicle disc radius for collisions.
+  double steering_gain = 1.0;               ///< yaw rate = steering_gain * q (controller's gain).
+  double max_yaw_rate_rad_per_s = 0.0;      ///< 0: unlimited.
+  std::string sensor = "ideal";             ///< Only "ideal" so far.
+};
+
+/// Throws std::invalid_argument naming the option for any value out of range
+/// (non-finite, zero/negative speed, rate, duration, distance, radius; a
+/// bearing count not a multiple of 4; an unknown sensor).
+void ValidateSimConfig(const SimConfig& config);
+
+/// The world-frame state and what happened in one completed control step.
+struct StepRecord {
+  std::int64_t step = 0;          ///< 1-based index of the completed step.
+  double t_s = 0.0;               ///< Time at the end of the step.
+  Eigen::Vector3d p_WB{0, 0, 0};  ///< Body origin at t_s (after any bounce).
+  double yaw_rad = 0.0;           ///< Heading at t_s, in [-pi, pi).
+  control::Command2D command{};   ///< The command applied during the step.
+  double clearance_m = 0.0;       ///< Clearance at t_s before any bounce.
+  bool collision = false;         ///< The disc touched a wall during this step.
+  double valid_fraction = 1.0;    ///< Of the measurement the command came from.
+};
+
+/// The loop, as a library. Collision policy: a step ending with clearance <
+/// radius counts as a contact; the vehicle then bounces (its heading is mirrored
+/// about the wall normal, estimated from the clearance gradient, and it is
+/// pushed back out to the radius) and the run goes on. `collisions` counts
+/// contact events (steps in contact whose previous step was not).
+/// Deterministic: a function of world, config and seed. Holds the scene; move-only.
+class ClosedLoop2D {
+ public:
+  /// Throws std::invalid_argument for a bad config or a start pose whose disc
+  /// overlaps a wall (naming the pose and the clearance found).
+  ClosedLoop2D(const worlds::World& world, const SimConfig& config);
+  ClosedLoop2D(ClosedLoop2D&&) noexcept;
+  ~ClosedLoop2D();
+
+  /// Advances one control step and returns what happened.
+  StepRecord Step();
+
+  const SimConfig& config() const { return config_; }
+  const render::Scene& scene() const;
+  double dt_s() const { return dt_s_; }
+  std::int64_t steps_total() const;  ///< round(duration * rate).
+  std::int64_t steps_done() const { return step_; }
+  std::int64_t collisions() const { return collisions_; }
+  std::int64_t contact_steps() const { return contact_steps_; }
+  Eigen::Vector3d start_pose() const { return start_; }  ///< (x, y, yaw).
+  double start_clearance_m() const { return start_clearance_m_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  SimConfig config_;
+  double dt_s_ = 0.05;
+  Eigen::Vector3d start_{0, 0, 0};
+  double start_clearance_m_ = 0.0;
+  control::UnicycleState state_{};
+  std::int64_t step_ = 0;
+  std::int64_t collisions_ = 0;
+  std::int64_t contact_steps_ = 0;
+  bool in_contact_ = false;
+};
+
+/// "left", "right", "auto".
+std::string WallSideName(control::WallSide side);
+/// Parses "left", "right", "auto"; throws std::invalid_argument naming `option`.
+control::WallSide ParseWallSide(const std::string& text, const std::string& option);
+
+}  // namespace wallflow::loop

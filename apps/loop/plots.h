@@ -1,0 +1,48 @@
+#pragma once
+/// \file
+/// Pictures of runs: the top-view map of a 2D flight and the q(theta) curve.
+/// Drawn with OpenCV; returned as 8-bit BGR images.
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "render/mesh.h"
+
+namespace wallflow::loop {
+
+/// A flight path for the map, in the world frame (metres).
+struct MapPath {
+  std::vector<Eigen::Vector2d> p_W;      ///< Path points (possibly decimated), in time order.
+  std::vector<double> t_s;               ///< Their times.
+  std::vector<Eigen::Vector2d> collisions_W;
+  Eigen::Vector2d start_W{0, 0}, end_W{0, 0};
+  double start_yaw_rad = 0.0, end_yaw_rad = 0.0;
+};
+
+/// Top view: wall segments (textureless ones in orange, others in dark grey),
+/// the path coloured by time (viridis: dark blue early, yellow late), collisions
+/// as red crosses, start (green) and end (black) with heading ticks, a scale
+/// bar, a colour key and a title. `textureless[s]` flags segment s.
+cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bool>& textureless,
+                const MapPath& path, const std::string& title);
+
+/// An equilibrium to mark on the q curve.
+struct CurveMark {
+  double theta_rad;
+  bool stable;
+};
+
+/// q(theta) over [0, 2 pi): axes in multiples of pi/2, the zero line,
+/// equilibria (filled = stable, hollow = unstable), theta_r as a dashed line,
+/// and optional extra curves (same theta samples) with labels.
+cv::Mat DrawQCurve(const std::vector<double>& theta_rad,
+                   const std::vector<std::vector<double>>& q_curves,
+                   const std::vector<std::string>& labels, const std::vector<CurveMark>& marks,
+                   double theta_r_rad, const std::string& title);
+
+/// PNG bytes of an image (for WriteFileAtomic). Throws std::runtime_error on failure.
+std::string EncodePng(const cv::Mat& image);
+
+}  // namespace wallflow::loop

@@ -1,0 +1,208 @@
+#include "apps/loop/sim_run.h"
+
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
+
+#include "apps/loop/outputs.h"
+#include "apps/loop/plots.h"
+#include "apps/loop/progress.h"
+#include "render/mesh.h"
+
+namespace wallflow::loop {
+namespace fs = std::filesystem;
+
+nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
+  nlohmann::ordered_json j;
+  j["world"] = c.world;
+  if (c.start) {
+    j["start"] = {(*c.start)[0], (*c.start)[1], (*c.start)[2]};
+  } else {
+    j["start"] = nullptr;
+  }
+  j["height_m"] = c.height_m;
+  j["duration_s"] = c.duration_s;
+  j["seed"] = c.seed;
+  j["speed_m_per_s"] = c.speed_m_per_s;
+  j["rate_hz"] = c.rate_hz;
+  j["distance_m"] = c.distance_m;
+  j["mu_ref_per_s"] = c.speed_m_per_s / c.distance_m;
+  j["gain_k_s"] = c.gain_k_s;
+  j["distance_control"] = c.distance_control;
+  j["side"] = WallSideName(c.side);
+  j["bearings"] = c.bearings;
+  j["flow_noise_rad_per_s"] = c.flow_noise_rad_per_s;
+  j["flow_noise_rel"] = c.flow_noise_rel;
+  j["radius_m"] = c.radius_m;
+  j["steering_gain"] = c.steering_gain;
+  j["max_yaw_rate_rad_per_s"] = c.max_yaw_rate_rad_per_s;
+  j["sensor"] = c.sensor;
+  return j;
+}
+
+std::string TrajectoryHeader() {
+  return "t,x,y,z,yaw,q,yaw_rate,mu,theta_r,cost,clearance,collision,valid_fraction,side\n";
+}
+
+std::string TrajectoryRow(const StepRecord& r) {
+  const auto& c = r.command;
+  return fmt::format("{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{:.6g},{}\n",
+                     r.t_s, r.p_WB.x(), r.p_WB.y(), r.p_WB.z(), r.yaw_rad, c.q,
+                     c.yaw_rate_rad_per_s, c.mu_per_s, c.theta_ref_rad, c.cost, r.clearance_m,
+                     r.collision ? 1 : 0, r.valid_fraction,
+                     c.side == control::WallSide::kRight ? "right" : "left");
+}
+
+nlohmann::ordered_json RunSim(const SimConfig& config, const SimRunOptions& options) {
+  ValidateSimConfig(config);  // Cheap checks before the world loads.
+  const worlds::World world = worlds::LoadWorld(config.world);
+  return RunSim(world, config, options);
+}
+
+nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& config,
+                              const SimRunOptions& options) {
+  if (options.log_every < 1) {
+    throw std::invalid_argument(
+        fmt::format("--log-every: must be >= 1, got {}", options.log_every));
+  }
+  const auto wall_start = std::chrono::steady_clock::now();
+  ClosedLoop2D loop(world, config);  // Validates config and start pose.
+  if (world.is_3d) {
+    // Not an error: the 2D loop flies level through any world; say it once.
+    std::fprintf(stderr, "wallflow: note: world '%s' is meant for the 3D controller\n",
+                 world.name.c_str());
+  }
+
+  OutputDir out(options.out_dir);  // Inputs are valid: now the folder may appear.
+  const fs::path traj_tmp = out.Path(".trajectory.csv.partial");
+  std::ofstream traj(traj_tmp, std::ios::binary | std::ios::trunc);
+  if (!traj) throw std::runtime_error(fmt::format("{}: cannot open", traj_tmp.string()));
+  traj << TrajectoryHeader();
+
+  const std::int64_t total = loop.steps_total();
+  const std::int64_t map_stride = std::max<std::int64_t>(1, total / 40000);
+  MapPath path;
+  const Eigen::Vector3d s = loop.start_pose();
+  path.start_W = s.head<2>();
+  path.start_yaw_rad = s.z();
+  path.p_W.push_back(path.start_W);
+  path.t_s.push_back(0.0);
+  nlohmann::ordered_json events = nlohmann::ordered_json::array();
+  constexpr std::size_t kMaxEvents = 1000;
+
+  double min_clear = loop.start_clearance_m();
+  double sum_clear = 0.0, sum_valid = 0.0, sum_usable = 0.0;
+  std::int64_t no_flow_steps = 0;
+  bool interrupted = false;
+  ProgressBar bar("sim", options.progress);
+  StepRecord last;
+  last.p_WB = Eigen::Vector3d(s.x(), s.y(), config.height_m);
+  last.yaw_rad = s.z();
+  std::string buffer;
+  buffer.reserve(1 << 16);
+  std::int64_t prev_collisions = 0;
+
+  for (std::int64_t k = 0; k < total; ++k) {
+    if (options.should_stop && options.should_stop()) {
+      interrupted = true;
+      break;
+    }
+    last = loop.Step();
+    min_clear = std::min(min_clear, last.clearance_m);
+    sum_clear += last.clearance_m;
+    sum_valid += last.valid_fraction;
+    sum_usable += last.command.usable_fraction;
+    if (!last.command.flow_available) ++no_flow_steps;
+    if (last.step % options.log_every == 0) {
+      buffer += TrajectoryRow(last);
+      if (buffer.size() > (1 << 16) - 512) {
+        traj << buffer;
+        buffer.clear();
+      }
+    }
+    if (loop.collisions() != prev_collisions) {
+      prev_collisions = loop.collisions();
+      path.collisions_W.push_back(last.p_WB.head<2>());
+      if (events.size() < kMaxEvents) {
+        events.push_back({{"t_s", last.t_s}, {"x", last.p_WB.x()}, {"y", last.p_WB.y()},
+                          {"clearance_m", last.clearance_m}});
+      }
+    }
+    if (last.step % map_stride == 0) {
+      path.p_W.push_back(last.p_WB.head<2>());
+      path.t_s.push_back(last.t_s);
+    }
+    if (options.progress && (k & 255) == 0) {
+      bar.Update(static_cast<double>(k + 1) / static_cast<double>(total),
+                 fmt::format("{:.0f} of {:.0f} s simulated, {} collisions", last.t_s,
+                             config.duration_s, loop.collisions()));
+    }
+  }
+  bar.Finish();
+  traj << buffer;
+  traj.flush();
+  if (!traj) throw std::runtime_error(fmt::format("{}: write failed", traj_tmp.string()));
+  traj.close();
+  std::error_code ec;
+  fs::rename(traj_tmp, out.Path("trajectory.csv"), ec);
+  if (ec) throw std::runtime_error(fmt::format("{}: cannot rename", traj_tmp.string()));
+
+  path.end_W = last.p_WB.head<2>();
+  path.end_yaw_rad = last.yaw_rad;
+  if (path.t_s.back() != last.t_s) {
+    path.p_W.push_back(path.end_W);
+    path.t_s.push_back(last.t_s);
+  }
+
+  const std::int64_t steps = loop.steps_done();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  nlohmann::ordered_json j;
+  j["collisions"] = loop.collisions();
+  j["contact_steps"] = loop.contact_steps();
+  j["steps"] = steps;
+  j["sim_time_s"] = static_cast<double>(steps) * loop.dt_s();
+  j["min_clearance_m"] = min_clear;
+  j["mean_clearance_m"] = steps > 0 ? sum_clear / static_cast<double>(steps) : min_clear;
+  j["world"] = world.name;
+  j["sensor"] = config.sensor;
+  j["seed"] = config.seed;
+  j["wall_time_s"] = wall_s;
+  j["interrupted"] = interrupted;
+  j["steps_per_s"] = wall_s > 0 ? static_cast<double>(steps) / wall_s : 0.0;
+  j["rays_per_s"] = wall_s > 0 ? static_cast<double>(steps * static_cast<std::int64_t>(config.bearings)) / wall_s : 0.0;
+  j["mean_valid_fraction"] = steps > 0 ? sum_valid / static_cast<double>(steps) : 1.0;
+  j["mean_usable_fraction"] = steps > 0 ? sum_usable / static_cast<double>(steps) : 1.0;
+  j["no_flow_steps"] = no_flow_steps;
+  j["start"] = {s.x(), s.y(), s.z()};
+  j["end"] = {last.p_WB.x(), last.p_WB.y(), last.yaw_rad};
+  j["collision_policy"] =
+      "bounce: heading mirrored about the wall normal, pushed out to the radius, run continues";
+  j["collision_events"] = events;
+  j["log_every"] = options.log_every;
+  j["config"] = SimConfigJson(config);
+
+  if (options.write_map) {
+    const std::vector<render::Segment2> walls =
+        render::SliceAtHeight(loop.scene().meshes(), config.height_m);
+    std::vector<bool> textureless(walls.size(), false);
+    for (std::size_t i = 0; i < walls.size(); ++i) {
+      if (walls[i].mesh >= 0) {
+        textureless[i] = loop.scene().material_of(static_cast<unsigned>(walls[i].mesh)).textureless;
+      }
+    }
+    const std::string title = fmt::format(
+        "{}: {:.0f} s, {} collisions, min clearance {:.2f} m{}", world.name,
+        static_cast<double>(steps) * loop.dt_s(), loop.collisions(), min_clear,
+        interrupted ? " (interrupted)" : "");
+    WriteFileAtomic(out.Path("map.png"), EncodePng(DrawMap(walls, textureless, path, title)));
+  }
+  WriteFileAtomic(out.Path("summary.json"), j.dump(2) + "\n");
+  out.Commit();
+  return j;
+}
+
+}  // namespace wallflow::loop
