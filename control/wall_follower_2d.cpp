@@ -3,6 +3,9 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -17,6 +20,32 @@ std::string Num(double x) {
   os.precision(17);
   os << x;
   return os.str();
+}
+
+// sin and cos of every bearing of an N-point grid, computed once per N: the
+// controller runs at every step of long simulations and the trig calls dominated
+// its cost. Entries are never erased, so references stay valid; the lock makes the
+// first use from several threads safe.
+struct GridTrig {
+  std::vector<double> sin_a, cos_a;
+};
+
+const GridTrig& TrigFor(const BearingGrid& grid) {
+  static std::mutex mutex;
+  static std::map<std::size_t, std::unique_ptr<const GridTrig>> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto& slot = cache[grid.size()];
+  if (!slot) {
+    auto t = std::make_unique<GridTrig>();
+    t->sin_a.resize(grid.size());
+    t->cos_a.resize(grid.size());
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      t->sin_a[i] = std::sin(grid.alpha_rad(i));
+      t->cos_a[i] = std::cos(grid.alpha_rad(i));
+    }
+    slot = std::move(t);
+  }
+  return *slot;
 }
 
 void CheckFlowSizes(const CircleFlow& flow) {
@@ -54,9 +83,10 @@ bool FitValid(const BearingGrid& grid, const std::vector<double>& y,
   Eigen::Matrix<double, K, K> ata = Eigen::Matrix<double, K, K>::Zero();
   Eigen::Matrix<double, K, 1> aty = Eigen::Matrix<double, K, 1>::Zero();
   std::size_t n = 0;
+  const GridTrig& trig = TrigFor(grid);
   for (std::size_t i = 0; i < grid.size(); ++i) {
     if (!valid[i]) continue;
-    const Eigen::Matrix<double, K, 1> f = basis(grid.alpha_rad(i));
+    const Eigen::Matrix<double, K, 1> f = basis(trig.sin_a[i], trig.cos_a[i]);
     ata.noalias() += f * f.transpose();
     aty.noalias() += f * y[i];
     ++n;
@@ -72,12 +102,10 @@ bool FitValid(const BearingGrid& grid, const std::vector<double>& y,
   return true;
 }
 
-Eigen::Vector2d ModelBasis(double a) {
-  const double s = std::sin(a);
-  return {s * s, s * std::cos(a)};
-}
+// Bases in terms of s = sin a, c = cos a.
+Eigen::Vector2d ModelBasis(double s, double c) { return {s * s, s * c}; }
 
-Eigen::Vector3d HarmonicBasis(double a) { return {1.0, std::cos(2 * a), std::sin(2 * a)}; }
+Eigen::Vector3d HarmonicBasis(double s, double c) { return {1.0, c * c - s * s, 2 * s * c}; }
 
 void CheckPositive(double v, const char* name) {
   if (!std::isfinite(v) || !(v > 0.0)) {
@@ -130,9 +158,10 @@ double EstimateMu(const BearingGrid& grid, const ExtendedFlow& kappa, MuEstimato
       // the valid samples is scaled up by N / n_valid (the fraction of the circle seen).
       double sum = 0.0;
       std::size_t n = 0;
+      const GridTrig& trig = TrigFor(grid);
       for (std::size_t i = 0; i < grid.size(); ++i) {
         if (!kappa.valid[i]) continue;
-        const double s = std::sin(grid.alpha_rad(i));
+        const double s = trig.sin_a[i];
         sum += kappa.kappa[i] * kappa.kappa[i] / (s * s);
         ++n;
       }
@@ -159,10 +188,13 @@ double EstimateMu(const BearingGrid& grid, const ExtendedFlow& kappa, MuEstimato
 }
 
 std::vector<double> ReferencePattern(const BearingGrid& grid, double theta_ref_rad) {
+  // sin(a + tr) = sin a cos tr + cos a sin tr: two trig calls per pattern.
+  const GridTrig& trig = TrigFor(grid);
+  const double ct = std::cos(theta_ref_rad), st = std::sin(theta_ref_rad);
   std::vector<double> out(grid.size());
   for (std::size_t i = 0; i < grid.size(); ++i) {
-    const double a = grid.alpha_rad(i);
-    out[i] = std::sin(a) * std::sin(a + theta_ref_rad);
+    const double s = trig.sin_a[i];
+    out[i] = s * (s * ct + trig.cos_a[i] * st);
   }
   return out;
 }
@@ -192,6 +224,7 @@ CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<doub
   const std::size_t n = grid.size();
   const double h = grid.step_rad();
   const std::vector<double> ref = ReferencePattern(grid, theta_ref_rad);
+  const GridTrig& trig = TrigFor(grid);
   CostAndCommand out;
 
   if (form == DerivativeForm::kModelFit) {
@@ -203,8 +236,7 @@ CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<doub
     double cost = 0.0, dcost = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!lambda_valid[i]) continue;
-      const double a = grid.alpha_rad(i);
-      const double s = std::sin(a), co = std::cos(a);
+      const double s = trig.sin_a[i], co = trig.cos_a[i];
       const double dl = lambda[i] - ref[i];
       cost += dl * dl;
       dcost += dl * s * (c(0) * co - c(1) * s);
@@ -227,8 +259,7 @@ CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<doub
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = grid.quarter(i);
     if (!(lambda_valid[i] && lambda_valid[j])) continue;
-    const double a = grid.alpha_rad(i);
-    const double s = std::sin(a), co = std::cos(a);
+    const double s = trig.sin_a[i], co = trig.cos_a[i];
     // tan and cot; the regularised forms s c / (c^2 + eps^2), s c / (s^2 + eps^2)
     // bound the gain by 1 / (2 eps) and agree with tan, cot to relative eps^2 / c^2.
     const double t = regularize ? s * co / (co * co + eps2) : s / co;
