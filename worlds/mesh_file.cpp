@@ -1,0 +1,340 @@
+#include "worlds/mesh_file.h"
+
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace wallflow::worlds {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+/// One line: assimp's messages sometimes carry newlines.
+std::string OneLine(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  std::replace(s.begin(), s.end(), '\r', ' ');
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+/// glTF URIs may be percent-encoded ("my%20texture.png").
+std::string PercentDecode(const std::string& s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
+      out.push_back(static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16)));
+      i += 2;
+    } else {
+      out.push_back(s[i]);
+    }
+  }
+  return out;
+}
+
+/// A texture path as written in a material file, resolved against the mesh
+/// file's folder. Windows separators ("map_Kd .\tex.jpg", as in assimp's spider
+/// OBJ) become '/'; a "file://" prefix is dropped.
+fs::path ResolveTexturePath(const fs::path& mesh_dir, std::string written) {
+  std::replace(written.begin(), written.end(), '\\', '/');
+  if (written.rfind("file://", 0) == 0) written = written.substr(7);
+  fs::path p(written);
+  if (p.is_relative()) p = mesh_dir / p;
+  p = p.lexically_normal();
+  if (!fs::exists(p) && written.find('%') != std::string::npos) {
+    fs::path decoded(PercentDecode(written));
+    if (decoded.is_relative()) decoded = mesh_dir / decoded;
+    if (fs::exists(decoded)) return decoded.lexically_normal();
+  }
+  return p;
+}
+
+std::shared_ptr<const cv::Mat> ReadTextureImage(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    throw std::runtime_error(path + ": texture file not found");
+  }
+  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+  if (img.empty()) throw std::runtime_error(path + ": texture image cannot be decoded");
+  return std::make_shared<const cv::Mat>(std::move(img));
+}
+
+std::shared_ptr<const cv::Mat> DecodeEmbedded(const aiTexture& tex, const std::string& who) {
+  cv::Mat img;
+  if (tex.mHeight == 0) {
+    // Compressed (PNG/JPEG bytes): mWidth is the byte count.
+    const cv::Mat bytes(1, static_cast<int>(tex.mWidth), CV_8UC1,
+                        const_cast<aiTexel*>(tex.pcData));
+    img = cv::imdecode(bytes, cv::IMREAD_COLOR);
+  } else {
+    // Raw aiTexel rows are b, g, r, a.
+    const cv::Mat bgra(static_cast<int>(tex.mHeight), static_cast<int>(tex.mWidth), CV_8UC4,
+                       const_cast<aiTexel*>(tex.pcData));
+    cv::cvtColor(bgra, img, cv::COLOR_BGRA2BGR);
+  }
+  if (img.empty()) throw std::runtime_error(who + ": embedded texture cannot be decoded");
+  return std::make_shared<const cv::Mat>(std::move(img));
+}
+
+Eigen::Matrix4d ToEigen(const aiMatrix4x4& m) {
+  Eigen::Matrix4d e;
+  e << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3,
+      m.d4;
+  return e;
+}
+
+UpAxis ResolveUpAxis(UpAxis up, const std::string& ext, const aiScene& scene) {
+  if (up != UpAxis::kAuto) return up;
+  if (ext == ".gltf" || ext == ".glb") return UpAxis::kY;
+  if (ext == ".fbx" && scene.mMetaData) {
+    int axis = 2;
+    if (scene.mMetaData->Get("UpAxis", axis) && axis == 1) return UpAxis::kY;
+  }
+  return UpAxis::kZ;
+}
+
+struct Loader {
+  const aiScene& scene;
+  std::string path;
+  fs::path dir;
+  const LoadOptions& options;
+  std::vector<render::Mesh>& meshes;
+  int material_base;
+  std::size_t depth_limit = 256;  // Guards against node cycles.
+
+  void Visit(const aiNode& node, const Eigen::Matrix4d& X_WN, std::size_t depth) {
+    if (depth > depth_limit) {
+      throw std::runtime_error(path + ": node hierarchy deeper than " +
+                               std::to_string(depth_limit) + " (a cycle?)");
+    }
+    const Eigen::Matrix4d X = X_WN * ToEigen(node.mTransformation);
+    for (unsigned k = 0; k < node.mNumMeshes; ++k) {
+      const unsigned mi = node.mMeshes[k];
+      if (mi >= scene.mNumMeshes) {
+        throw std::runtime_error(path + ": node '" + node.mName.C_Str() + "' references mesh " +
+                                 std::to_string(mi) + " of " + std::to_string(scene.mNumMeshes));
+      }
+      AddMesh(*scene.mMeshes[mi], X, mi);
+    }
+    for (unsigned c = 0; c < node.mNumChildren; ++c) {
+      if (node.mChildren[c]) Visit(*node.mChildren[c], X, depth + 1);
+    }
+  }
+
+  void AddMesh(const aiMesh& am, const Eigen::Matrix4d& X, unsigned index) {
+    render::Mesh m;
+    const std::string mesh_name = am.mName.length > 0 ? am.mName.C_Str() : "";
+    m.name = path + ":" + (mesh_name.empty() ? "mesh" + std::to_string(index) : mesh_name);
+    const Eigen::Matrix3d A = X.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = X.topRightCorner<3, 1>();
+    m.positions_W.reserve(am.mNumVertices);
+    for (unsigned v = 0; v < am.mNumVertices; ++v) {
+      const aiVector3D& p = am.mVertices[v];
+      const Eigen::Vector3d q = A * Eigen::Vector3d(p.x, p.y, p.z) + t;
+      if (!q.allFinite()) {
+        throw std::runtime_error(path + ": mesh '" + mesh_name + "' vertex " + std::to_string(v) +
+                                 " is not finite");
+      }
+      m.positions_W.push_back(q.cast<float>());
+    }
+    if (am.HasTextureCoords(0)) {
+      m.uvs.reserve(am.mNumVertices);
+      for (unsigned v = 0; v < am.mNumVertices; ++v) {
+        m.uvs.emplace_back(am.mTextureCoords[0][v].x, am.mTextureCoords[0][v].y);
+      }
+    }
+    for (unsigned f = 0; f < am.mNumFaces; ++f) {
+      const aiFace& face = am.mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines: nothing to hit
+      Eigen::Vector3i tri;
+      for (int k = 0; k < 3; ++k) {
+        if (face.mIndices[k] >= am.mNumVertices) {
+          throw std::runtime_error(path + ": mesh '" + mesh_name + "' face " + std::to_string(f) +
+                                   " index " + std::to_string(face.mIndices[k]) +
+                                   " out of range (" + std::to_string(am.mNumVertices) +
+                                   " vertices)");
+        }
+        tri[k] = static_cast<int>(face.mIndices[k]);
+      }
+      m.triangles.push_back(tri);
+    }
+    if (m.triangles.empty()) return;
+    m.material = material_base + static_cast<int>(std::min(am.mMaterialIndex,
+                                                           scene.mNumMaterials - 1));
+    meshes.push_back(std::move(m));
+  }
+};
+
+/// Headers that declare element counts (OFF, PLY) are checked against the file
+/// size before assimp reserves memory for them: assimp 5.2 would try to reserve
+/// hundreds of gigabytes for assimp's own OutOfMemory.off and, with Linux
+/// overcommit, grind instead of failing. Every element takes at least one byte.
+void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
+  if (ext != ".off" && ext != ".ply") return;
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) return;
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  double declared = 0.0;
+  if (ext == ".off") {
+    std::getline(in, line);  // "OFF" (counts may follow on the same line)
+    std::string rest = line.size() > 3 ? line.substr(3) : "";
+    while (rest.find_first_not_of(" \t\r") == std::string::npos && std::getline(in, line)) {
+      if (!line.empty() && line[0] == '#') continue;
+      rest = line;
+    }
+    std::istringstream counts(rest);
+    double nv = 0, nf = 0;
+    counts >> nv >> nf;
+    declared = nv + nf;
+  } else {
+    for (int i = 0; i < 1000 && std::getline(in, line); ++i) {
+      if (line.rfind("end_header", 0) == 0) break;
+      std::istringstream words(line);
+      std::string kw, name;
+      double count = 0;
+      if (words >> kw >> name >> count && kw == "element") declared += count;
+    }
+  }
+  if (declared > static_cast<double>(size)) {
+    throw std::runtime_error(path + ": header declares " + std::to_string(
+                                 static_cast<long long>(declared)) +
+                             " elements but the file has only " + std::to_string(size) + " bytes");
+  }
+}
+
+}  // namespace
+
+render::Material WithTextureFile(render::Material material, const std::string& path) {
+  material.texture = ReadTextureImage(path);
+  material.texture_source = path;
+  material.textureless = false;
+  material.procedural.enabled = false;
+  return material;
+}
+
+void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis up,
+                    const LoadOptions& options, std::vector<render::Mesh>& meshes,
+                    std::vector<render::Material>& materials) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw std::runtime_error(path + ": mesh file not found");
+  if (!fs::is_regular_file(path, ec)) throw std::runtime_error(path + ": not a regular file");
+
+  const std::string ext = Lower(fs::path(path).extension().string());
+  CheckDeclaredCounts(path, ext);
+  Assimp::Importer importer;
+  // Keep points and lines out of the output; they have nothing to hit.
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                         aiProcess_GenUVCoords | aiProcess_TransformUVCoords |
+                         aiProcess_SortByPType | aiProcess_FindInvalidData |
+                         aiProcess_ValidateDataStructure | aiProcess_FlipUVs;
+  const aiScene* scene = importer.ReadFile(path, flags);
+  if (!scene) {
+    throw std::runtime_error(path + ": cannot read mesh: " + OneLine(importer.GetErrorString()));
+  }
+  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode) {
+    throw std::runtime_error(path + ": mesh file is incomplete (no scene graph)");
+  }
+  if (scene->mNumMeshes == 0 || scene->mNumMaterials == 0) {
+    throw std::runtime_error(path + ": no meshes in file");
+  }
+  const fs::path dir = fs::path(path).parent_path();
+
+  // Materials: diffuse colour, diffuse/base-colour texture (file or embedded).
+  const int material_base = static_cast<int>(materials.size());
+  std::map<std::string, std::shared_ptr<const cv::Mat>> cache;
+  for (unsigned i = 0; i < scene->mNumMaterials; ++i) {
+    const aiMaterial& am = *scene->mMaterials[i];
+    render::Material mat;
+    aiString name;
+    mat.name = am.Get(AI_MATKEY_NAME, name) == AI_SUCCESS ? name.C_Str() : "";
+    if (mat.name.empty()) mat.name = "material" + std::to_string(i);
+    aiColor4D colour;
+    if (am.Get(AI_MATKEY_BASE_COLOR, colour) == AI_SUCCESS ||
+        am.Get(AI_MATKEY_COLOR_DIFFUSE, colour) == AI_SUCCESS) {
+      mat.albedo_rgb = Eigen::Vector3f(colour.r, colour.g, colour.b).cwiseMax(0.0f).cwiseMin(1.0f);
+    }
+    aiString tex_path;
+    bool has_tex = false;
+    for (aiTextureType type : {aiTextureType_DIFFUSE, aiTextureType_BASE_COLOR}) {
+      if (am.GetTextureCount(type) > 0 && am.GetTexture(type, 0, &tex_path) == AI_SUCCESS &&
+          tex_path.length > 0) {
+        has_tex = true;
+        break;
+      }
+    }
+    if (has_tex) {
+      const std::string written = tex_path.C_Str();
+      if (const aiTexture* embedded = scene->GetEmbeddedTexture(written.c_str())) {
+        // "*N" indexes aiScene::mTextures; GLB may also name them.
+        long idx = -1;
+        for (unsigned t = 0; t < scene->mNumTextures; ++t) {
+          if (scene->mTextures[t] == embedded) idx = t;
+        }
+        const std::string key = "embedded:" + std::to_string(idx);
+        auto& img = cache[key];
+        if (!img) img = DecodeEmbedded(*embedded, path + " (" + key + ")");
+        mat.texture = img;
+        mat.texture_source = path + " " + key;
+      } else if (!written.empty() && written[0] == '*') {
+        throw std::runtime_error(path + ": material '" + mat.name +
+                                 "' references missing embedded texture " + written);
+      } else {
+        const std::string file = ResolveTexturePath(dir, written).string();
+        auto& img = cache[file];
+        if (!img) {
+          try {
+            img = ReadTextureImage(file);
+          } catch (const std::runtime_error& e) {
+            if (!options.allow_missing_textures) {
+              throw std::runtime_error(std::string(e.what()) + " (material '" + mat.name +
+                                       "' of " + path + ")");
+            }
+            std::cerr << "warning: " << e.what() << " (material '" << mat.name << "' of " << path
+                      << "): rendered flat\n";
+          }
+        }
+        if (img) {
+          mat.texture = img;
+          mat.texture_source = file;
+        }
+      }
+    }
+    materials.push_back(std::move(mat));
+  }
+
+  const UpAxis axis = ResolveUpAxis(up, ext, *scene);
+  Eigen::Matrix4d X_up = Eigen::Matrix4d::Identity();
+  if (axis == UpAxis::kY) {
+    // Rx(+90 deg): y_F (up) -> z_W, z_F -> -y_W.
+    X_up.topLeftCorner<3, 3>() << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  }
+  const std::size_t first_mesh = meshes.size();
+  Loader loader{*scene, path, dir, options, meshes, material_base};
+  loader.Visit(*scene->mRootNode, X_WF.matrix() * X_up, 0);
+  if (meshes.size() == first_mesh) throw std::runtime_error(path + ": no triangles in file");
+}
+
+}  // namespace wallflow::worlds
