@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <random>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -142,6 +143,21 @@ FlightLog3D FlyAnalytic(const AnalyticScene3D& scene, const Vehicle3DState& star
   const TerrainFollower terrain(grid, options.terrain);
   const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
   const Eigen::Vector3d v_B(options.speed_m_per_s, 0, 0);
+  if (!(options.flow_noise_rad_per_s >= 0) || !std::isfinite(options.flow_noise_rad_per_s)) {
+    throw std::invalid_argument("FlyAnalytic: flow noise must be >= 0 rad/s, got " +
+                                std::to_string(options.flow_noise_rad_per_s));
+  }
+  std::mt19937_64 rng(options.seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const auto add_noise = [&](SphereFlow& f) {
+    if (options.flow_noise_rad_per_s == 0.0) return;
+    for (std::size_t k = 0; k < f.flow_B.size(); ++k) {
+      const Eigen::Vector3d g = grid.ray_B(k % grid.n_azimuth(), k / grid.n_azimuth());
+      Eigen::Vector3d n(noise(rng), noise(rng), noise(rng));
+      n -= n.dot(g) * g;
+      f.flow_B[k] += options.flow_noise_rad_per_s * n;
+    }
+  };
   FlightLog3D log;
   Vehicle3DState s = start;
   const auto steps = static_cast<long>(std::llround(options.duration_s / options.dt_s));
@@ -153,12 +169,16 @@ FlightLog3D FlyAnalytic(const AnalyticScene3D& scene, const Vehicle3DState& star
     f.clearance_m = scene.Clearance(s.p_W);
     Vehicle3DInput u;
     if (options.steer_yaw) {
-      f.wall = wall.Update(SampleSphereFlow(grid, R_WB, s.p_W, v_B, scene));
+      SphereFlow flow_B = SampleSphereFlow(grid, R_WB, s.p_W, v_B, scene);
+      add_noise(flow_B);
+      f.wall = wall.Update(flow_B);
       u.yaw_rate_rad_per_s = f.wall.rate_rad_per_s;
     }
     if (options.steer_pitch) {
       // x_P = x_B, so the velocity in P is also (v, 0, 0).
-      f.terrain = terrain.Update(SampleSphereFlow(grid, R_WB * R_BP, s.p_W, v_B, scene)).plane;
+      SphereFlow flow_P = SampleSphereFlow(grid, R_WB * R_BP, s.p_W, v_B, scene);
+      add_noise(flow_P);
+      f.terrain = terrain.Update(flow_P).plane;
       u.pitch_rate_rad_per_s = -f.terrain.rate_rad_per_s;
     }
     f.input = u;

@@ -114,6 +114,10 @@ struct FlightOptions3D {
   bool steer_pitch = false;  ///< terrain follower in P -> pitch rate
   WallFollower3DParams wall;
   TerrainFollowerParams terrain;
+  /// Gaussian noise added to every flow vector (each component, then projected onto
+  /// the tangent plane), rad/s; 0 = exact flow. Drawn from std::mt19937_64(seed).
+  double flow_noise_rad_per_s = 0.0;
+  unsigned long long seed = 1;
 };
 
 struct FlightSample3D {
