@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 namespace wallflow::control {
 namespace {
@@ -191,6 +192,39 @@ TEST(QCurve, CostIsZeroAtTheReferenceAndQIsItsNegativeSlope) {
   }
   EXPECT_THROW(QForSingleWall(grid, 0.0, 0.0, std::vector<std::uint8_t>(79, 1)),
                std::invalid_argument);
+}
+
+
+TEST(QCurve, PartialMaskClosedFormFromPieceMoments) {
+  // Summing eq (7) over the four quarter-turn images of the usable first-quadrant
+  // piece S cancels the second harmonics and quadruples harmonics 0 and 4
+  // (docs/control-2d.md):
+  //   q = |S| [sin(2t)/2 + sin(tr - t) - sin(tr + t)/2]
+  //       + [Is cos 2t + Ic sin 2t]/2 - [Is cos(tr + t) + Ic sin(tr + t)]/2
+  // with Is, Ic the moments of sin 4a, cos 4a over S. On the grid S is a set of
+  // samples and the identity holds sample by sample, so the moments are grid sums.
+  const BearingGrid grid(80);
+  std::mt19937 rng(17);
+  std::bernoulli_distribution b(0.5);
+  std::uniform_real_distribution<double> ang(0.0, 2 * kPi);
+  for (int trial = 0; trial < 30; ++trial) {
+    std::vector<std::uint8_t> mask(grid.size());
+    for (auto& m : mask) m = b(rng) ? 1 : 0;
+    double len = 0, is = 0, ic = 0;
+    for (std::size_t i = 0; i < grid.size() / 4; ++i) {
+      auto present = [&](std::size_t k) { return mask[k] || mask[grid.antipode(k)]; };
+      if (!(present(i) && present(grid.quarter(i)))) continue;
+      const double a = grid.alpha_rad(i);
+      len += grid.step_rad();
+      is += grid.step_rad() * std::sin(4 * a);
+      ic += grid.step_rad() * std::cos(4 * a);
+    }
+    const double tr = ang(rng), t = ang(rng);
+    const double ref = len * (0.5 * std::sin(2 * t) + std::sin(tr - t) - 0.5 * std::sin(tr + t)) +
+                       0.5 * (is * std::cos(2 * t) + ic * std::sin(2 * t)) -
+                       0.5 * (is * std::cos(tr + t) + ic * std::sin(tr + t));
+    EXPECT_NEAR(QForSingleWall(grid, t, tr, mask), ref, 1e-12) << "trial " << trial;
+  }
 }
 
 }  // namespace
