@@ -451,6 +451,44 @@ TEST(WallFollower2D, ClosedLoopSettlesAtTheDesiredDistanceOnEitherSide) {
   }
 }
 
+TEST(WallFollower2D, TexturelessSamplesSwitchToTheSectionThreeForm) {
+  // A textureless stretch of wall: the rays that hit it measure nothing. With
+  // kRequireBoth, kappa is missing at those bearings and their antipodes; mu from the
+  // fit is still exact, so q must equal the Section 3 q of the exact lambda on that
+  // kappa mask, summed here independently as eq (7) restricted to delta.
+  constexpr double kTol = 1e-12;
+  const BearingGrid grid(80);
+  WallFollower2DParams p = NoDistance(WallSide::kLeft);
+  p.derivative_form = DerivativeForm::kPaperTan;
+  const WallFollower2D wf(p);
+  for (double theta : {0.2, 0.9, -0.5}) {
+    CircleFlow f = SingleWallCircleFlow(grid, theta, 1.3);
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      const double a = grid.alpha_rad(i);
+      // Wall rays between 40 and 100 deg (body frame) are textureless.
+      if (f.flow_rad_per_s[i] != 0.0 && a > 40 * kPi / 180 && a < 100 * kPi / 180) f.valid[i] = 0;
+    }
+    const Command2D c = wf.Update(f);
+    ASSERT_TRUE(c.flow_available);
+    EXPECT_NEAR(c.mu_per_s, 1.3, 1e-12);
+    const ExtendedFlow k = Kappa(f, AntipodePolicy::kRequireBoth);
+    double q = 0.0;
+    std::size_t n_delta = 0;
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      const std::size_t j = grid.quarter(i);
+      if (!(k.valid[i] && k.valid[j])) continue;
+      ++n_delta;
+      const double a = grid.alpha_rad(i);
+      q -= grid.step_rad() * (SingleWallLambda(a, theta) - std::pow(std::sin(a), 2)) *
+           SingleWallLambda(a + kPi / 2, theta) * std::tan(a);
+    }
+    EXPECT_LT(n_delta, grid.size());
+    EXPECT_NEAR(c.q, q, kTol) << "theta=" << theta;
+    EXPECT_DOUBLE_EQ(c.usable_fraction, static_cast<double>(n_delta) / grid.size());
+    EXPECT_LT(c.q * theta, 0.0) << "still steers back to parallel";
+  }
+}
+
 TEST(WallFollower2D, NoUsableFlowGivesNoCommand) {
   const BearingGrid grid(80);
   const WallFollower2D wf(WallFollower2DParams{});
