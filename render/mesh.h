@@ -40,7 +40,11 @@ struct Mesh {
   std::string name;
   std::vector<Eigen::Vector3f> positions_W;
   std::vector<Eigen::Vector3i> triangles;  ///< Indices into positions_W.
-  std::vector<Eigen::Vector2f> uvs;        ///< Per vertex; empty when none.
+  /// Per vertex; empty when none. Image textures: OpenGL/assimp convention,
+  /// (0, 0) the image's bottom-left corner, v = 1 its top row, repeating.
+  /// Procedural textures: metres on the surface (built-in walls: u along the
+  /// wall, v up).
+  std::vector<Eigen::Vector2f> uvs;
   int material = 0;                        ///< Index into the world's materials.
 };
 

@@ -249,7 +249,7 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                          aiProcess_GenUVCoords | aiProcess_TransformUVCoords |
                          aiProcess_SortByPType | aiProcess_FindInvalidData |
-                         aiProcess_ValidateDataStructure | aiProcess_FlipUVs;
+                         aiProcess_ValidateDataStructure;
   const aiScene* scene = importer.ReadFile(path, flags);
   if (!scene) {
     throw std::runtime_error(path + ": cannot read mesh: " + OneLine(importer.GetErrorString()));

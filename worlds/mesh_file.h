@@ -21,8 +21,9 @@ enum class UpAxis {
 
 /// Reads `path` and appends its triangle meshes (node transforms applied, then the
 /// up-axis conversion, then X_WF) and its materials to `meshes` / `materials`;
-/// mesh.material indexes `materials`. Image textures are 8-bit BGR, UV (0, 0) at
-/// the image's top-left corner (aiProcess_FlipUVs). Throws std::runtime_error with
+/// mesh.material indexes `materials`. Image textures are 8-bit BGR; UVs keep
+/// assimp's (OpenGL) convention: (0, 0) the image's bottom-left corner, v = 1 its
+/// top row (glTF's top-left origin is converted by assimp on import). Throws std::runtime_error with
 /// a one-line message naming the file: unreadable or malformed (assimp's reason),
 /// no triangles, non-finite vertices, a missing texture file (unless
 /// options.allow_missing_textures: then flat, with a warning on stderr).

@@ -92,12 +92,16 @@ TEST(MeshFile, ObjWithMtlAndPngLoadsItsTexture) {
     for (const auto& p : m.positions_W) best = std::min(best, double((p - e).norm()));
     EXPECT_LT(best, kPosTol_m) << e.transpose();
   }
-  // UVs flipped to the image convention (v = 0 at the top row): the vertex at
-  // OBJ vt (0, 0), which OpenGL puts at the bottom-left, has v = 1.
+  // UVs in the OpenGL convention the renderer samples (v = 0 the bottom row):
+  // OBJ's vt pass through unchanged.
   ASSERT_EQ(m.uvs.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
     if ((m.positions_W[i] - Eigen::Vector3f(0, 0, 0)).norm() < 1e-6) {
       EXPECT_FLOAT_EQ(m.uvs[i].x(), 0.0f);
+      EXPECT_FLOAT_EQ(m.uvs[i].y(), 0.0f);
+    }
+    if ((m.positions_W[i] - Eigen::Vector3f(2, 0, 3)).norm() < 1e-6) {
+      EXPECT_FLOAT_EQ(m.uvs[i].x(), 1.0f);
       EXPECT_FLOAT_EQ(m.uvs[i].y(), 1.0f);
     }
   }
