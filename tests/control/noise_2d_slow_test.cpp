@@ -1,7 +1,7 @@
 // Monte Carlo of the flow noise the singular-angle treatments let through, at the
 // paper's noise level (Gaussian, sigma = 11.6 % of the mean |flow|, 80 bearings),
 // fixed seed. Prints the table quoted in docs/control-2d.md and checks the ordering
-// that motivates the defaults.
+// that motivates the defaults. Labelled slow: 26 s under the sanitizers, 4 s in Release.
 #include <gtest/gtest.h>
 
 #include <cmath>
