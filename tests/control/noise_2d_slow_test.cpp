@@ -12,6 +12,7 @@
 
 #include "control/qcurve.h"
 #include "control/single_wall.h"
+#include "control/unicycle.h"
 #include "control/wall_follower_2d.h"
 
 namespace wallflow::control {
@@ -146,6 +147,74 @@ TEST(Noise2D, DerivativeForms) {
   // at the equilibrium.
   EXPECT_LT(ratio_reg, ratio_paper);
   EXPECT_LT(ratio_fit, ratio_paper);
+}
+
+
+TEST(Noise2D, ClosedLoopAlongOneWall) {
+  // One simulated hour at 20 Hz along the infinite wall y = 0 (wall on the left,
+  // d = -y, theta = yaw), v = 1 m/s, d_desired = 1 m (mu_r = 1/s), k = 1 s, unit
+  // steering gain, switching on. Noise: fixed sigma = 11.6 % of the mean |flow| at
+  // the desired state (mean |phi| = mu/4 at theta = 0, so sigma = 0.029 rad/s).
+  // A biased mu shows as a distance offset: the loop settles where mu_hat = mu_r.
+  const BearingGrid grid(80);
+  const double v = 1.0, dt = 0.05, sigma = kRelNoise * 0.25;
+  const Unicycle uni(v);
+  struct Config {
+    const char* name;
+    MuEstimator mu;
+    DerivativeForm form;
+  };
+  const Config configs[] = {
+      {"paper: csc^2 + tan", MuEstimator::kPaperCscSquared, DerivativeForm::kPaperTan},
+      {"csc^2 + regularised tan", MuEstimator::kPaperCscSquared, DerivativeForm::kRegularizedTan},
+      {"harmonic fit + regularised tan", MuEstimator::kHarmonicFit, DerivativeForm::kRegularizedTan},
+      {"model fit + tan", MuEstimator::kModelFit, DerivativeForm::kPaperTan},
+      {"model fit + regularised tan (default)", MuEstimator::kModelFit, DerivativeForm::kRegularizedTan},
+      {"model fit + model-fit derivative", MuEstimator::kModelFit, DerivativeForm::kModelFit},
+  };
+  std::printf("\n| mu / derivative | mean d (m) | sd d (m) | min d (m) | sd heading (deg) | rms yaw rate (rad/s) |\n|---|---|---|---|---|---|\n");
+  double mean_d_default = 0, mean_d_paper = 0;
+  for (const Config& c : configs) {
+    WallFollower2DParams p;
+    p.mu_ref_per_s = 1.0;
+    p.gain_k_s = 1.0;
+    p.mu_estimator = c.mu;
+    p.derivative_form = c.form;
+    const WallFollower2D wf(p);
+    std::mt19937 rng(2024);
+    std::normal_distribution<double> noise(0.0, sigma);
+    UnicycleState s;
+    s.p_W = {0.0, -1.0};
+    double sd = 0, sd2 = 0, sh2 = 0, sw2 = 0, min_d = 1e9;
+    int n = 0;
+    constexpr int kSteps = 72000;  // 1 h
+    for (int k = 0; k < kSteps; ++k) {
+      const double d = -s.p_W.y();
+      ASSERT_GT(d, 0.0) << c.name << ": crossed the wall at step " << k;
+      CircleFlow f = SingleWallCircleFlow(grid, s.yaw_rad, v / d);
+      for (double& x : f.flow_rad_per_s) x += noise(rng);
+      const Command2D cmd = wf.Update(f);
+      s = uni.Step(s, cmd.yaw_rate_rad_per_s, dt);
+      if (k >= 1200) {  // after the first minute
+        sd += d;
+        sd2 += d * d;
+        sh2 += std::pow(std::remainder(s.yaw_rad, 2 * kPi), 2);
+        sw2 += cmd.yaw_rate_rad_per_s * cmd.yaw_rate_rad_per_s;
+        min_d = std::min(min_d, d);
+        ++n;
+      }
+    }
+    const double mean = sd / n;
+    std::printf("| %s | %.4f | %.4f | %.3f | %.2f | %.4f |\n", c.name, mean,
+                std::sqrt(sd2 / n - mean * mean), min_d, std::sqrt(sh2 / n) * 180 / kPi,
+                std::sqrt(sw2 / n));
+    if (c.mu == MuEstimator::kModelFit && c.form == DerivativeForm::kRegularizedTan) mean_d_default = mean;
+    if (c.mu == MuEstimator::kPaperCscSquared && c.form == DerivativeForm::kPaperTan) mean_d_paper = mean;
+  }
+  // The csc^2 bias (+6 % in mu, docs/control-2d.md) moves the vehicle out by about
+  // as much; the unbiased fit holds the desired distance.
+  EXPECT_NEAR(mean_d_default, 1.0, 0.01);
+  EXPECT_GT(mean_d_paper, 1.03);
 }
 
 }  // namespace
