@@ -78,8 +78,8 @@ World Gaps() {
   // 39 % and 20 % of its length.
   AddWallChain(w, {{0, 0}, {16, 0}, {16, 10}, {0, 10}}, true, 300,
                {{0, {{5.0, 10.0}}}, {1, {{3.0, 6.0}}}, {2, {{4.0, 10.2}}}, {3, {{2.0, 4.0}}}});
-  // 1 m from the south wall, heading west, textured wall on the left; the
-  // textureless stretch x in [6, 11] comes after 3 m.
+  // 1 m from the south wall, heading west, textured wall on the left; its
+  // textureless stretch x in [5, 10] begins 4 m ahead.
   w.start.p_WB = {14.0, 1.0, kFlightHeight_m};
   w.start.yaw_rad = kPi;
   return w;
