@@ -143,6 +143,10 @@ FlightLog3D FlyAnalytic(const AnalyticScene3D& scene, const Vehicle3DState& star
   const TerrainFollower terrain(grid, options.terrain);
   const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
   const Eigen::Vector3d v_B(options.speed_m_per_s, 0, 0);
+  if (!(options.max_abs_pitch_rad > 0 && options.max_abs_pitch_rad <= kPi / 2)) {
+    throw std::invalid_argument("FlyAnalytic: max_abs_pitch_rad must be in (0, pi/2], got " +
+                                std::to_string(options.max_abs_pitch_rad));
+  }
   if (!(options.flow_noise_rad_per_s >= 0) || !std::isfinite(options.flow_noise_rad_per_s)) {
     throw std::invalid_argument("FlyAnalytic: flow noise must be >= 0 rad/s, got " +
                                 std::to_string(options.flow_noise_rad_per_s));
@@ -179,7 +183,10 @@ FlightLog3D FlyAnalytic(const AnalyticScene3D& scene, const Vehicle3DState& star
       SphereFlow flow_P = SampleSphereFlow(grid, R_WB * R_BP, s.p_W, v_B, scene);
       add_noise(flow_P);
       f.terrain = terrain.Update(flow_P).plane;
-      u.pitch_rate_rad_per_s = -f.terrain.rate_rad_per_s;
+      // Saturate so that the exact step ends inside the pitch envelope.
+      const double m = options.max_abs_pitch_rad;
+      u.pitch_rate_rad_per_s = std::clamp(-f.terrain.rate_rad_per_s, (-m - s.pitch_rad) / options.dt_s,
+                                          (m - s.pitch_rad) / options.dt_s);
     }
     f.input = u;
     log.samples.push_back(f);

@@ -112,6 +112,10 @@ struct FlightOptions3D {
   std::size_t n_azimuth = 64, n_elevation = 32;
   bool steer_yaw = true;     ///< wall follower in B -> yaw rate
   bool steer_pitch = false;  ///< terrain follower in P -> pitch rate
+  /// The pitch-rate command is saturated so that |pitch| stays within this bound (a
+  /// fixed-wing's envelope; without it the pitch law can climb onto a wall and follow
+  /// it vertically, docs/paper-3d.md). In (0, pi/2].
+  double max_abs_pitch_rad = 0.7853981633974483;
   WallFollower3DParams wall;
   TerrainFollowerParams terrain;
   /// Gaussian noise added to every flow vector (each component, then projected onto
