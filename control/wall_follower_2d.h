@@ -33,9 +33,12 @@ enum class WallSide { kLeft, kRight, kAuto };
 enum class AntipodePolicy { kRequireBoth, kOneSided };
 
 /// Estimator of the scale mu = v/d (1/s) from kappa. See docs/control-2d.md.
+/// The fits need at least 2 (3) valid samples in distinct directions; the Gram
+/// matrix must be well conditioned (smallest/largest eigenvalue > 1e-10).
 /// kPaperCscSquared: eq (2), mu^2 = (1/pi) int csc^2(a) kappa^2 da, literally; on a
 ///   partial mask the integral over the valid samples is scaled by 2 pi / (valid
-///   measure) (biased unless the pattern is uniform; noise amplified by csc^2).
+///   measure) (biased unless the pattern is uniform; noise amplified by csc^2 and
+///   biased high by N var(kappa) in mu^2: +6 % at the paper's noise level).
 /// kHarmonicFit: least squares of kappa on {1, cos 2a, sin 2a} over valid samples,
 ///   mu = 2 sqrt(b^2 + c^2). Exact for any single wall, bounded noise gain.
 /// kModelFit: least squares of kappa on {sin^2 a, sin a cos a} (the single-wall model
@@ -81,7 +84,7 @@ std::vector<std::uint8_t> UsableSet(const BearingGrid& grid,
 
 /// Cost and command for one reference heading.
 struct CostAndCommand {
-  double cost = 0;            ///< E (dimensionless rad): eq (8) / Section 3 form
+  double cost = 0;            ///< E (rad: lambda is dimensionless): eq (8) / Section 3 form
   double q = 0;               ///< raw command, rad/s per unit gain: -dE/dtheta
   std::size_t usable = 0;     ///< samples that entered the sums
 };
@@ -92,8 +95,10 @@ struct CostAndCommand {
 /// (Dl(a + pi/2))^2] da over the first-quadrant pieces of delta, which equals eq (8)
 /// on a full mask (docs/control-2d.md), and q = -dE/dtheta with both the tan and the
 /// cot terms. `form` and `tan_regularization` (> 0, used by kRegularizedTan) choose
-/// the derivative estimate; with kModelFit the usable set is every valid sample.
-/// Throws std::invalid_argument on mismatched sizes.
+/// the derivative estimate; with kModelFit the usable set is every valid sample
+/// (and nothing is usable if the fit is degenerate). Returns usable = 0, q = 0 when
+/// no sample qualifies. Throws std::invalid_argument on mismatched sizes or, for
+/// kRegularizedTan, a tan_regularization that is not finite and > 0.
 CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<double>& lambda,
                                  const std::vector<std::uint8_t>& lambda_valid,
                                  double theta_ref_rad, DerivativeForm form,
