@@ -11,7 +11,9 @@
 #include <embree3/rtcore.h>
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -182,6 +184,23 @@ void BM_SceneRanges80(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kBearings);
 }
 BENCHMARK(BM_SceneRanges80);
+
+/// Full hits (mesh, triangle, barycentrics, normal) for the 80 rays: what the
+/// ideal sensor calls, since it needs the material of each hit.
+void BM_SceneIntersectMany80(benchmark::State& state) {
+  Fixture& f = F();
+  std::vector<Eigen::Vector3f> origins(kBearings);
+  std::vector<std::optional<wallflow::render::Hit>> hits(kBearings);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const Eigen::Vector3f o = f.origins[k++ % kOrigins].cast<float>();
+    std::fill(origins.begin(), origins.end(), o);
+    f.scene.IntersectMany(origins, f.dirs, hits);
+    benchmark::DoNotOptimize(hits.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kBearings);
+}
+BENCHMARK(BM_SceneIntersectMany80);
 
 void BM_SceneIntersect(benchmark::State& state) {
   Fixture& f = F();
