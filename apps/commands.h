@@ -12,5 +12,6 @@ void AddSimCommand(CLI::App& app);
 void AddQCurveCommand(CLI::App& app);
 void AddSenseCommand(CLI::App& app);
 void AddFlowCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
 
 }  // namespace wallflow::apps

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   wallflow::apps::AddQCurveCommand(app);
   wallflow::apps::AddSenseCommand(app);
   wallflow::apps::AddFlowCommand(app);
+  wallflow::apps::AddRenderCommand(app);
 
   try {
     std::vector<std::string> args(argv + 1, argv + argc);

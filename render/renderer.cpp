@@ -283,7 +283,7 @@ Eigen::Isometry3d BodyPose(const Eigen::Vector3d& p_WB, double yaw_rad, double p
                            double roll_rad) {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
   X_WB.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
-                   Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(-pitch_rad, Eigen::Vector3d::UnitY()) *
                    Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
                       .toRotationMatrix();
   X_WB.translation() = p_WB;

@@ -294,9 +294,11 @@ TEST(Renderer, BodyPoseFollowsFluConventions) {
   const Eigen::Isometry3d X = BodyPose({1, 2, 3}, kPi / 2, 0.0, 0.0);
   // Yaw +90 degrees: body forward is world +y.
   EXPECT_LT((X.linear() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 1e-12);
-  // Positive pitch tilts the nose down.
+  // Positive pitch lifts the nose; positive roll lowers the right side (-y_B).
   const Eigen::Isometry3d P = BodyPose({0, 0, 0}, 0.0, 0.3, 0.0);
-  EXPECT_LT((P.linear() * Eigen::Vector3d::UnitX()).z(), -0.29);
+  EXPECT_NEAR((P.linear() * Eigen::Vector3d::UnitX()).z(), std::sin(0.3), 1e-12);
+  const Eigen::Isometry3d R = BodyPose({0, 0, 0}, 0.0, 0.0, 0.3);
+  EXPECT_NEAR((R.linear() * -Eigen::Vector3d::UnitY()).z(), -std::sin(0.3), 1e-12);
 }
 
 }  // namespace
