@@ -230,6 +230,58 @@ TEST(MeshFile, GltfNodeTransformAndYUpConversion) {
   fs::remove_all(dir);
 }
 
+TEST(MeshFile, GltfWithDataUriPngIsEmbeddedAndUvsFollowTheOpenGlConvention) {
+  const fs::path dir = TempDir("gltf_tex");
+  const cv::Mat pattern = Pattern(4, 3);
+  std::vector<uchar> png;
+  ASSERT_TRUE(cv::imencode(".png", pattern, png));
+  // One triangle; glTF texcoords have their origin at the image's TOP-left.
+  const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const float uv[6] = {0, 0, 1, 0, 0, 1};
+  std::string bin(reinterpret_cast<const char*>(pos), sizeof(pos));
+  bin.append(reinterpret_cast<const char*>(uv), sizeof(uv));
+  const std::string gltf = R"({
+ "asset": {"version": "2.0"},
+ "scene": 0, "scenes": [{"nodes": [0]}],
+ "nodes": [{"mesh": 0}],
+ "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0}]}],
+ "materials": [{"name": "logo", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+ "textures": [{"source": 0}],
+ "images": [{"uri": "data:image/png;base64,)" +
+                           Base64(std::string(png.begin(), png.end())) + R"("}],
+ "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,)" +
+                           Base64(bin) + R"("}],
+ "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                 {"buffer": 0, "byteOffset": 36, "byteLength": 24}],
+ "accessors": [
+  {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+   "min": [0, 0, 0], "max": [1, 1, 0]},
+  {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}]
+})";
+  Write(dir / "tex.gltf", gltf);
+  const World w = LoadFile((dir / "tex.gltf").string());
+  ASSERT_EQ(w.meshes.size(), 1u);
+  const auto& m = w.meshes[0];
+  const auto& mat = w.materials.at(m.material);
+  ASSERT_TRUE(mat.texture);
+  EXPECT_TRUE(SameImage(*mat.texture, pattern));
+  EXPECT_THAT(mat.texture_source, HasSubstr("embedded:0"));
+  // The vertex with glTF texcoord (0, 0), the top-left texel, has OpenGL v = 1
+  // (top row); the one with glTF (0, 1), bottom-left, has v = 0. Vertex 0 is
+  // at the origin, vertex 2 at (0, 1, 0)_F = (0, 0, 1)_W.
+  ASSERT_EQ(m.uvs.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (m.positions_W[i].norm() < 1e-6) {
+      EXPECT_NEAR(m.uvs[i].x(), 0.0, 1e-6);
+      EXPECT_NEAR(m.uvs[i].y(), 1.0, 1e-6);
+    }
+    if ((m.positions_W[i] - Eigen::Vector3f(0, 0, 1)).norm() < 1e-6) {
+      EXPECT_NEAR(m.uvs[i].y(), 0.0, 1e-6);
+    }
+  }
+  fs::remove_all(dir);
+}
+
 TEST(MeshFile, BoxTexturedGltfAndGlbCarryTheCesiumTexture) {
   const cv::Mat logo = cv::imread(kData + "BoxTextured-glTF/CesiumLogoFlat.png", cv::IMREAD_COLOR);
   ASSERT_FALSE(logo.empty());
