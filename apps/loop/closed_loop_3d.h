@@ -1,0 +1,59 @@
+#pragma once
+/// \file
+/// The 3D closed loop on a world: the ideal sphere sensor (apps/loop/
+/// ideal_sphere_sensor.h) in the body frame B and in the pitch frame P, the wall
+/// follower (yaw) and the terrain follower (pitch) of control/terrain_follower.h,
+/// and the 3D vehicle of control/vehicle_3d.h. A library, so tests and the `sim`
+/// command drive it without a process. See docs/paper-3d.md.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <vector>
+
+#include "control/terrain_follower.h"
+#include "control/vehicle_3d.h"
+#include "control/wall_follower_3d.h"
+#include "render/scene.h"
+
+namespace wallflow::loop {
+
+struct ClosedLoop3DOptions {
+  double speed_m_per_s = 1.0;
+  double dt_s = 0.02;
+  double duration_s = 60.0;
+  std::size_t n_azimuth = 64, n_elevation = 32;
+  bool steer_yaw = true;    ///< wall follower in B -> yaw rate
+  bool steer_pitch = true;  ///< terrain follower in P -> pitch rate
+  control::WallFollower3DParams wall;
+  control::TerrainFollowerParams terrain;
+  /// Pitch-rate commands are saturated to keep |pitch| within this bound, (0, pi/2].
+  double max_abs_pitch_rad = 0.7853981633974483;
+  double noise_sigma_rad_per_s = 0.0;  ///< per flow component, >= 0
+  double noise_rel = 0.0;              ///< fraction of the mean |flow|, >= 0
+  unsigned long long seed = 1;
+  double collision_radius_m = 0.05;    ///< clearance at or below this is a collision, > 0
+  bool stop_on_collision = true;
+};
+
+struct ClosedLoop3DSample {
+  double t_s = 0;
+  control::Vehicle3DState state;
+  control::Vehicle3DInput input;
+  double clearance_m = 0;  ///< distance to the nearest surface (render::Scene::Clearance)
+  double altitude_m = 0;   ///< range straight down (world -Z), +inf over nothing
+  control::Command3D wall, terrain;
+};
+
+struct ClosedLoop3DResult {
+  std::vector<ClosedLoop3DSample> samples;  ///< one per step, t = 0 included
+  std::size_t collisions = 0;               ///< steps that ended in collision
+  double min_clearance_m = 0, mean_clearance_m = 0;
+};
+
+/// Flies from `start` for options.duration_s (commands held over each step). The
+/// noise is drawn from std::mt19937_64(seed): a run is a function of its inputs.
+/// Throws std::invalid_argument on bad options (naming the option).
+ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
+                                   const ClosedLoop3DOptions& options);
+
+}  // namespace wallflow::loop
