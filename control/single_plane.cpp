@@ -13,13 +13,19 @@ namespace {
 // A normal this far from unit length is a caller's mistake, not rounding.
 constexpr double kUnitTolerance = 1e-9;
 
-SphereKappa KappaForSinglePlane(const SphereGrid& grid, double theta_rad, double psi_rad) {
+SphereKappa KappaForSinglePlane(const SphereGrid& grid, double theta_rad, double psi_rad,
+                                const std::vector<std::uint8_t>& flow_valid) {
   if (!(std::abs(psi_rad) < kPi / 2)) {
     throw std::invalid_argument("single plane: |psi| must be < pi/2, got " +
                                 std::to_string(psi_rad));
   }
-  const SphereFlow f =
+  if (!flow_valid.empty() && flow_valid.size() != grid.size()) {
+    throw std::invalid_argument("single plane: flow mask of " + std::to_string(flow_valid.size()) +
+                                " samples for a grid of " + std::to_string(grid.size()));
+  }
+  SphereFlow f =
       PlaneSphereFlow(grid, PlaneNormal_S(theta_rad, psi_rad), 1.0, Eigen::Vector3d::UnitX());
+  if (!flow_valid.empty()) f.valid = flow_valid;
   return ComputeKappa(f, BandQuadratureWeights(grid));
 }
 
@@ -84,14 +90,18 @@ double SinglePlaneQSlope(double theta, double psi, double theta_r, double psi_r)
 }
 
 double QForSinglePlane(const SphereGrid& grid, double theta_rad, double psi_rad,
-                       double theta_ref_rad, double psi_ref_rad) {
-  const SphereKappa k = KappaForSinglePlane(grid, theta_rad, psi_rad);
+                       double theta_ref_rad, double psi_ref_rad,
+                       const std::vector<std::uint8_t>& flow_valid) {
+  const SphereKappa k = KappaForSinglePlane(grid, theta_rad, psi_rad, flow_valid);
+  if (!(k.mu3_per_s > 0)) return 0.0;
   return EvaluateReference3D(grid, k, theta_ref_rad, psi_ref_rad).q;
 }
 
 double CostForSinglePlane(const SphereGrid& grid, double theta_rad, double psi_rad,
-                          double theta_ref_rad, double psi_ref_rad) {
-  const SphereKappa k = KappaForSinglePlane(grid, theta_rad, psi_rad);
+                          double theta_ref_rad, double psi_ref_rad,
+                          const std::vector<std::uint8_t>& flow_valid) {
+  const SphereKappa k = KappaForSinglePlane(grid, theta_rad, psi_rad, flow_valid);
+  if (!(k.mu3_per_s > 0)) return 0.0;
   return EvaluateReference3D(grid, k, theta_ref_rad, psi_ref_rad).cost;
 }
 

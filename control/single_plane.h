@@ -25,6 +25,7 @@
 /// paper's angles.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -69,12 +70,17 @@ double SinglePlaneQSlope(double theta_rad, double psi_rad, double theta_ref_rad,
 /// `grid` (v = 1 m/s, d = 1 m), band quadrature, mu3, the shift identity and the
 /// azimuth sum, against the reference (theta_ref, psi_ref). The library function
 /// behind `wallflow qcurve --controller 3d`. Throws std::invalid_argument if
-/// |psi| >= pi/2 (the plane carries no heading information there).
+/// |psi| >= pi/2 (the plane carries no heading information there), or if
+/// `flow_valid` is neither empty (every sample measured) nor of grid.size() (0 marks
+/// a sample without flow, e.g. a textureless patch: the usable set of
+/// control/wall_follower_3d.h then applies). Returns 0 when no azimuth is usable.
 double QForSinglePlane(const SphereGrid& grid, double theta_rad, double psi_rad,
-                       double theta_ref_rad, double psi_ref_rad);
+                       double theta_ref_rad, double psi_ref_rad,
+                       const std::vector<std::uint8_t>& flow_valid = {});
 /// The matching cost E under the same conventions.
 double CostForSinglePlane(const SphereGrid& grid, double theta_rad, double psi_rad,
-                          double theta_ref_rad, double psi_ref_rad);
+                          double theta_ref_rad, double psi_ref_rad,
+                          const std::vector<std::uint8_t>& flow_valid = {});
 
 /// An analytic scene in the world frame W (Z up) whose ranges are exact:
 /// half-spaces bounded by planes, and optionally a sinusoidal ground

@@ -228,6 +228,30 @@ TEST(SinglePlane, EveryReferenceIsLocallyStableWhenPsiRefMatches) {
   }
 }
 
+TEST(SinglePlane, MaskedQCurveKeepsTheReferenceStableAndIsMinusTheMaskedGradient) {
+  // A textureless patch over the front-left: q through the public qcurve function
+  // with the mask is -dE/dtheta of the masked cost (central differences, as above)
+  // and theta_r = 0 stays a zero with negative slope.
+  const SphereGrid grid(64, 32);
+  std::vector<std::uint8_t> valid(grid.size(), 1);
+  for (std::size_t j = 16; j < 28; ++j) {
+    for (std::size_t i = 2; i < 12; ++i) valid[grid.index(i, j)] = 0;
+  }
+  constexpr double kH = 1e-5, kTol = 2e-8;
+  for (double theta : {0.4, 1.7, 3.0, 5.2}) {
+    const double q = QForSinglePlane(grid, theta, 0.3, 0.0, 0.3, valid);
+    const double fd = -(CostForSinglePlane(grid, theta + kH, 0.3, 0.0, 0.3, valid) -
+                        CostForSinglePlane(grid, theta - kH, 0.3, 0.0, 0.3, valid)) / (2 * kH);
+    EXPECT_NEAR(q, fd, kTol) << theta;
+    EXPECT_NE(q, QForSinglePlane(grid, theta, 0.3, 0.0, 0.3)) << "the mask must change q";
+  }
+  EXPECT_NEAR(QForSinglePlane(grid, 0.0, 0.3, 0.0, 0.3, valid), 0.0, 1e-12);
+  EXPECT_LT(QForSinglePlane(grid, 0.01, 0.3, 0.0, 0.3, valid), 0.0);
+  EXPECT_GT(QForSinglePlane(grid, -0.01, 0.3, 0.0, 0.3, valid), 0.0);
+  EXPECT_THROW(QForSinglePlane(grid, 0.0, 0.0, 0.0, 0.0, std::vector<std::uint8_t>(5, 1)),
+               std::invalid_argument);
+}
+
 TEST(SinglePlane, RejectsBadInput) {
   const SphereGrid grid(8, 4);
   EXPECT_THROW(PlaneSphereFlow(grid, Eigen::Vector3d(0, 1, 0), 0.0, Eigen::Vector3d::UnitX()),
