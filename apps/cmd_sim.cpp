@@ -15,9 +15,9 @@ namespace {
 
 struct SimArgs {
   std::string config, world = "corner_room", start, height = "1", duration = "60s", seed = "1",
-                      speed = "1", rate = "20", distance = "1", gain = "1", side = "auto",
+                      speed = "0.5", rate = "20", distance = "1", gain = "1", side = "auto",
                       bearings = "80", flow_noise, flow_noise_rel, radius = "0.2",
-                      sensor = "ideal", out, log_every = "1", steering_gain = "1",
+                      sensor = "ideal", out, log_every = "1", steering_gain = "2",
                       max_yaw_rate = "0";
   bool no_distance_control = false, no_progress = false, no_map = false;
 };

@@ -1,6 +1,8 @@
 #include "apps/loop/closed_loop.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <fmt/format.h>
 #include <stdexcept>
 
@@ -101,9 +103,11 @@ struct ClosedLoop2D::Impl {
     return p;
   }
 
-  /// Distance from the vehicle's centre to the nearest surface (m).
-  double Clearance(const Eigen::Vector2d& p_W, double height_m) const {
-    return scene.Clearance(Eigen::Vector3d(p_W.x(), p_W.y(), height_m));
+  /// Distance from the vehicle's centre to the nearest surface (m); +inf if
+  /// nothing lies within max_radius_m (a bound that only speeds up the query).
+  double Clearance(const Eigen::Vector2d& p_W, double height_m,
+                   double max_radius_m = std::numeric_limits<double>::infinity()) const {
+    return scene.Clearance(Eigen::Vector3d(p_W.x(), p_W.y(), height_m), max_radius_m);
   }
 
   render::Scene scene;
@@ -157,7 +161,14 @@ StepRecord ClosedLoop2D::Step() {
   state_ = impl_->unicycle.Step(state_, rec.command.yaw_rate_rad_per_s, dt_s_);
   ++step_;
 
-  rec.clearance_m = impl_->Clearance(state_.p_W, h);
+  // The nearest ray hit is a surface point within min_range of the old position,
+  // so within min_range + v dt of the new one: an exact bound for the point
+  // query that keeps its search small (the result is the same distance).
+  float min_range_m = std::numeric_limits<float>::infinity();
+  for (float r : m.ranges_m) min_range_m = std::min(min_range_m, r);
+  const double bound_m = static_cast<double>(min_range_m) * (1.0 + 1e-5) +
+                         config_.speed_m_per_s * dt_s_ + 1e-3;
+  rec.clearance_m = impl_->Clearance(state_.p_W, h, bound_m);
   rec.collision = !(rec.clearance_m >= config_.radius_m);
   if (rec.collision) {
     ++contact_steps_;

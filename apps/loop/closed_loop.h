@@ -27,7 +27,7 @@ struct SimConfig {
   double height_m = 1.0;                    ///< Flight height z_W.
   double duration_s = 60.0;                 ///< Simulated time.
   std::uint64_t seed = 1;                   ///< Seeds the flow noise (std::mt19937_64).
-  double speed_m_per_s = 1.0;               ///< Forward speed v along +x_B.
+  double speed_m_per_s = 0.5;               ///< Forward speed v along +x_B.
   double rate_hz = 20.0;                    ///< Control rate; dt = 1 / rate.
   double distance_m = 1.0;                  ///< Desired wall distance: mu_r = speed / distance.
   double gain_k_s = 1.0;                    ///< k of theta_r = arctan(k (mu_r - mu)).
@@ -37,7 +37,7 @@ struct SimConfig {
   double flow_noise_rad_per_s = 0.0;        ///< Gaussian sigma, absolute.
   double flow_noise_rel = 0.0;              ///< Gaussian sigma as a fraction of mean |flow|.
   double radius_m = 0.2;                    ///< Vehicle disc radius for collisions.
-  double steering_gain = 1.0;               ///< yaw rate = steering_gain * q (controller's gain).
+  double steering_gain = 2.0;               ///< yaw rate = steering_gain * q (1/s; the paper: 1).
   double max_yaw_rate_rad_per_s = 0.0;      ///< 0: unlimited.
   std::string sensor = "ideal";             ///< Only "ideal" so far.
 };

@@ -59,7 +59,7 @@ const CLI::Option* FindLong(const CLI::App& sub, const std::string& key) {
   return sub.get_option_no_throw("--" + key);
 }
 
-bool IsFlag(const CLI::Option* opt) { return opt->get_type_size_max() == 0; }
+bool IsFlag(const CLI::Option* opt) { return opt->get_expected_max() == 0; }
 
 }  // namespace
 

@@ -150,7 +150,6 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
   Text(img, "start", {key_x - 150, y_bar + 5}, 0.45, kGreen);
   Text(img, "end", {key_x - 95, y_bar + 5}, 0.45, kBlack);
   Text(img, "x collision", {key_x - 150, y_bar + 24}, 0.45, kRed);
-  (void)kBlue;
   return img;
 }
 
@@ -217,6 +216,62 @@ cv::Mat DrawQCurve(const std::vector<double>& theta_rad,
   }
   Text(img, title, {kL, 30}, 0.6);
   Text(img, "theta (rad)   filled: stable, hollow: unstable", {kL, kH - 12}, 0.45);
+  return img;
+}
+
+cv::Mat DrawTimeSeries(const std::vector<double>& t_s,
+                       const std::vector<std::vector<double>>& series,
+                       const std::vector<std::string>& labels,
+                       const std::vector<std::pair<double, std::string>>& reference_lines,
+                       const std::string& y_label, const std::string& title) {
+  constexpr int kW = 900, kH = 360, kL = 70, kR = 30, kT = 45, kB = 50;
+  cv::Mat img(kH, kW, CV_8UC3, kWhite);
+  const double t0 = t_s.empty() ? 0.0 : t_s.front();
+  const double t1 = t_s.empty() || t_s.back() <= t0 ? t0 + 1.0 : t_s.back();
+  double ymin = 0.0, ymax = 1e-9;
+  for (const auto& s : series) {
+    for (double v : s) {
+      if (std::isfinite(v)) ymax = std::max(ymax, v), ymin = std::min(ymin, v);
+    }
+  }
+  for (const auto& r : reference_lines) ymax = std::max(ymax, r.first);
+  ymax *= 1.08;
+  auto px = [&](double t, double y) {
+    return cv::Point(kL + static_cast<int>(std::lround((t - t0) / (t1 - t0) * (kW - kL - kR))),
+                     kT + static_cast<int>(std::lround((ymax - y) / (ymax - ymin) * (kH - kT - kB))));
+  };
+  const double ty = NiceLength((ymax - ymin) / 5.0);
+  for (double y = std::ceil(ymin / ty) * ty; y <= ymax; y += ty) {
+    cv::line(img, px(t0, y), px(t1, y), kLightGrey, 1);
+    Text(img, fmt::format("{:g}", y), {8, px(t0, y).y + 5}, 0.4);
+  }
+  const double tt = NiceLength((t1 - t0) / 8.0);
+  for (double t = std::ceil(t0 / tt) * tt; t <= t1; t += tt) {
+    cv::line(img, px(t, ymin), px(t, ymax), kLightGrey, 1);
+    Text(img, fmt::format("{:g}", t), px(t, ymin) + cv::Point(-10, 18), 0.4);
+  }
+  cv::rectangle(img, px(t0, ymax), px(t1, ymin), kBlack, 1);
+  for (const auto& r : reference_lines) {
+    for (double t = t0; t < t1; t += (t1 - t0) / 60) {
+      cv::line(img, px(t, r.first), px(std::min(t + (t1 - t0) / 120, t1), r.first), kRed, 1);
+    }
+    Text(img, r.second, px(t0, r.first) + cv::Point(6, -5), 0.4, kRed);
+  }
+  const cv::Scalar colours[] = {kBlue, kGreen, kOrange, cv::Scalar(150, 0, 150), kGrey};
+  for (std::size_t c = 0; c < series.size(); ++c) {
+    std::vector<cv::Point> pts;
+    for (std::size_t i = 0; i < t_s.size() && i < series[c].size(); ++i) {
+      if (std::isfinite(series[c][i])) pts.push_back(px(t_s[i], series[c][i]));
+    }
+    cv::polylines(img, pts, false, colours[c % 5], 1, cv::LINE_AA);
+    if (c < labels.size()) {
+      const int y = kT + 16 + 16 * static_cast<int>(c);
+      cv::line(img, {kW - kR - 220, y - 5}, {kW - kR - 195, y - 5}, colours[c % 5], 2);
+      Text(img, labels[c], {kW - kR - 190, y}, 0.45);
+    }
+  }
+  Text(img, title, {kL, 28}, 0.6);
+  Text(img, "t (s)   " + y_label, {kL, kH - 10}, 0.45);
   return img;
 }
 

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "render/mesh.h"
@@ -16,6 +17,7 @@ namespace wallflow::loop {
 struct MapPath {
   std::vector<Eigen::Vector2d> p_W;      ///< Path points (possibly decimated), in time order.
   std::vector<double> t_s;               ///< Their times.
+  std::vector<double> clearance_m;       ///< Clearance at each point (for clearance.png).
   std::vector<Eigen::Vector2d> collisions_W;
   Eigen::Vector2d start_W{0, 0}, end_W{0, 0};
   double start_yaw_rad = 0.0, end_yaw_rad = 0.0;
@@ -41,6 +43,14 @@ cv::Mat DrawQCurve(const std::vector<double>& theta_rad,
                    const std::vector<std::vector<double>>& q_curves,
                    const std::vector<std::string>& labels, const std::vector<CurveMark>& marks,
                    double theta_r_rad, const std::string& title);
+
+/// A time series plot: x = t_s, one curve per series (same length as t_s),
+/// optional horizontal reference lines (e.g. the radius, the desired distance).
+cv::Mat DrawTimeSeries(const std::vector<double>& t_s,
+                       const std::vector<std::vector<double>>& series,
+                       const std::vector<std::string>& labels,
+                       const std::vector<std::pair<double, std::string>>& reference_lines,
+                       const std::string& y_label, const std::string& title);
 
 /// PNG bytes of an image (for WriteFileAtomic). Throws std::runtime_error on failure.
 std::string EncodePng(const cv::Mat& image);

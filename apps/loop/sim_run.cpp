@@ -90,6 +90,7 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
   path.start_yaw_rad = s.z();
   path.p_W.push_back(path.start_W);
   path.t_s.push_back(0.0);
+  path.clearance_m.push_back(loop.start_clearance_m());
   nlohmann::ordered_json events = nlohmann::ordered_json::array();
   constexpr std::size_t kMaxEvents = 1000;
 
@@ -134,6 +135,7 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
     if (last.step % map_stride == 0) {
       path.p_W.push_back(last.p_WB.head<2>());
       path.t_s.push_back(last.t_s);
+      path.clearance_m.push_back(last.clearance_m);
     }
     if (options.progress && (k & 255) == 0) {
       bar.Update(static_cast<double>(k + 1) / static_cast<double>(total),
@@ -155,6 +157,7 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
   if (path.t_s.back() != last.t_s) {
     path.p_W.push_back(path.end_W);
     path.t_s.push_back(last.t_s);
+    path.clearance_m.push_back(last.clearance_m);
   }
 
   const std::int64_t steps = loop.steps_done();
@@ -199,6 +202,11 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
         static_cast<double>(steps) * loop.dt_s(), loop.collisions(), min_clear,
         interrupted ? " (interrupted)" : "");
     WriteFileAtomic(out.Path("map.png"), EncodePng(DrawMap(walls, textureless, path, title)));
+    WriteFileAtomic(
+        out.Path("clearance.png"),
+        EncodePng(DrawTimeSeries(path.t_s, {path.clearance_m}, {"clearance"},
+                                 {{config.radius_m, "radius"}, {config.distance_m, "desired distance"}},
+                                 "clearance (m)", title)));
   }
   WriteFileAtomic(out.Path("summary.json"), j.dump(2) + "\n");
   out.Commit();

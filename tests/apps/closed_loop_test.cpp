@@ -1,0 +1,165 @@
+// The closed loop as a library: bounded clearance in the corridor, exact
+// determinism (seed, thread count), collision counting and start validation.
+#include "apps/loop/closed_loop.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <oneapi/tbb/global_control.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <string>
+#include <vector>
+
+#include "apps/loop/sim_run.h"
+#include "worlds/world.h"
+
+namespace wallflow::loop {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::vector<std::string> Rows(const worlds::World& world, const SimConfig& c, int steps) {
+  ClosedLoop2D loop(world, c);
+  std::vector<std::string> rows;
+  for (int k = 0; k < steps; ++k) rows.push_back(TrajectoryRow(loop.Step()));
+  return rows;
+}
+
+TEST(ClosedLoop, CorridorSettlesAtTheTwoWallEquilibrium) {
+  // Corridor of width W = 2.5 m (walls y = +-1.25), start 1 m from the left
+  // wall heading along it. For two parallel walls the extended flow is
+  // kappa = v sin^2(a) (1/d1 - 1/d2) (the antipodal samples subtract), so the
+  // regulated distance d1 from the followed wall solves
+  //   1/d1 - 1/(W - d1) = 1/D,  D = the desired distance (1 m):
+  //   d1 = ((W + 2D) - sqrt((W + 2D)^2 - 4 W D)) / 2 = 0.6492 m.
+  // After 30 s the vehicle must sit there; over the whole run the clearance
+  // stays within [d1 - 0.01, 1.0 + 0.01] (it moves monotonically from the
+  // start to the equilibrium) and nothing collides. 60 s = 30 m of a 60 m corridor.
+  constexpr double kW = 2.5, kD = 1.0;
+  const double d_eq = ((kW + 2 * kD) - std::sqrt((kW + 2 * kD) * (kW + 2 * kD) - 4 * kW * kD)) / 2;
+  // The end walls (>= 25 m ahead) add a little flow at shallow bearings; 5 mm
+  // covers it, and the heading's residual wobble.
+  constexpr double kTol_m = 5e-3;
+  const worlds::World world = worlds::MakeBuiltinWorld("corridor");
+  SimConfig c;
+  c.world = "corridor";
+  c.distance_m = kD;
+  c.duration_s = 60.0;
+  ClosedLoop2D loop(world, c);
+  double min_c = 1e9, max_c = 0;
+  for (std::int64_t k = 0; k < loop.steps_total(); ++k) {
+    const StepRecord r = loop.Step();
+    min_c = std::min(min_c, r.clearance_m);
+    max_c = std::max(max_c, r.clearance_m);
+    ASSERT_TRUE(std::isfinite(r.p_WB.x()));
+    // Analytic clearance: the nearer long wall (end walls are > 20 m away).
+    EXPECT_NEAR(r.clearance_m, kW / 2 - std::abs(r.p_WB.y()), 1e-4) << "t=" << r.t_s;
+    if (r.t_s > 30.0) {
+      EXPECT_NEAR(kW / 2 - r.p_WB.y(), d_eq, kTol_m) << "t=" << r.t_s;
+    }
+  }
+  EXPECT_EQ(loop.collisions(), 0);
+  EXPECT_GE(min_c, d_eq - 0.01);
+  EXPECT_LE(max_c, 1.0 + 0.01);
+  EXPECT_EQ(loop.steps_done(), 1200);
+}
+
+TEST(ClosedLoop, SameSeedSameBytesDifferentSeedDiffers) {
+  const worlds::World world = worlds::MakeBuiltinWorld("corner_room");
+  SimConfig c;
+  c.flow_noise_rel = 0.116;
+  c.seed = 7;
+  const auto a = Rows(world, c, 2000);
+  const auto b = Rows(world, c, 2000);
+  EXPECT_EQ(a, b);
+  c.seed = 8;
+  const auto d = Rows(world, c, 2000);
+  EXPECT_NE(a.back(), d.back());
+}
+
+TEST(ClosedLoop, OneAndTwoThreadsGiveIdenticalTrajectories) {
+  const worlds::World world = worlds::MakeBuiltinWorld("gaps");
+  SimConfig c;
+  c.world = "gaps";
+  c.flow_noise_rel = 0.116;
+  std::vector<std::string> one, two;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = Rows(world, c, 1500);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    // Keep the second thread busy elsewhere meanwhile, as another stage would.
+    std::vector<std::string> rows;
+    tbb::parallel_for(0, 2, [&](int i) {
+      if (i == 0) rows = Rows(world, c, 1500);
+    });
+    two = rows;
+  }
+  EXPECT_EQ(one, two);
+}
+
+TEST(ClosedLoop, StartInsideOrTooCloseToAWallIsRejected) {
+  const worlds::World world = worlds::MakeBuiltinWorld("corner_room");
+  SimConfig c;
+  c.start = Eigen::Vector3d(6.0, 0.1, 0.0);  // 0.1 m from the south wall y = 0 < radius 0.2
+  try {
+    ClosedLoop2D loop(world, c);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("--start"));
+    EXPECT_THAT(e.what(), HasSubstr("overlaps a wall"));
+  }
+}
+
+TEST(ClosedLoop, BadConfigValuesNameTheOption) {
+  const worlds::World world = worlds::MakeBuiltinWorld("corridor");
+  auto message = [&](auto mutate) {
+    SimConfig c;
+    mutate(c);
+    try {
+      ClosedLoop2D loop(world, c);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_THAT(message([](SimConfig& c) { c.speed_m_per_s = 0; }), HasSubstr("--speed"));
+  EXPECT_THAT(message([](SimConfig& c) { c.speed_m_per_s = -1; }), HasSubstr("--speed"));
+  EXPECT_THAT(message([](SimConfig& c) { c.speed_m_per_s = NAN; }), HasSubstr("--speed"));
+  EXPECT_THAT(message([](SimConfig& c) { c.rate_hz = INFINITY; }), HasSubstr("--rate"));
+  EXPECT_THAT(message([](SimConfig& c) { c.duration_s = -5; }), HasSubstr("--duration"));
+  EXPECT_THAT(message([](SimConfig& c) { c.bearings = 42; }), HasSubstr("--bearings"));
+  EXPECT_THAT(message([](SimConfig& c) { c.sensor = "rendered"; }), HasSubstr("rendered"));
+  EXPECT_THAT(message([](SimConfig& c) { c.radius_m = 0; }), HasSubstr("--radius"));
+}
+
+TEST(ClosedLoop, CollisionsAreCountedAndTheRunGoesOn) {
+  // Heading straight at the corridor's left wall (yaw = +90 deg) from 0.5 m,
+  // with a steering gain so small that it cannot turn in time: the disc must
+  // touch, be counted once, and be pushed back out to the radius.
+  const worlds::World world = worlds::MakeBuiltinWorld("corridor");
+  SimConfig c;
+  c.start = Eigen::Vector3d(10.0, 0.75, kPi / 2);
+  c.steering_gain = 1e-6;
+  c.duration_s = 1.0;
+  ClosedLoop2D loop(world, c);
+  bool touched = false;
+  for (std::int64_t k = 0; k < loop.steps_total(); ++k) {
+    const StepRecord r = loop.Step();
+    if (r.collision) {
+      touched = true;
+      // After the bounce the heading points away from the wall (-y) and the
+      // centre is back at >= radius from it.
+      EXPECT_LT(std::sin(r.yaw_rad), 0.0);
+      EXPECT_LE(r.p_WB.y(), 1.25 - c.radius_m + 1e-4);
+      break;
+    }
+  }
+  EXPECT_TRUE(touched);
+  EXPECT_EQ(loop.collisions(), 1);
+}
+
+}  // namespace
+}  // namespace wallflow::loop
