@@ -47,18 +47,22 @@ class Scene {
   std::optional<Hit> Intersect(const Eigen::Vector3d& origin_W, const Eigen::Vector3d& dir_W,
                                double max_range_m = 1e30) const;
 
-  /// Ranges for many unit rays from one origin (ray packets inside).
-  /// ranges_m[i] = +inf where ray i escapes. Sizes must match.
+  /// Ranges for many unit rays from one origin (16-wide Embree packets inside;
+  /// each range equals Intersect's bit for bit). ranges_m[i] = +inf where ray i
+  /// escapes. Sizes must match (std::invalid_argument otherwise).
   void Ranges(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3f> dirs_W,
               std::span<float> ranges_m) const;
 
-  /// Full hits for many rays (origins may differ); for the renderer.
+  /// Full hits for many rays (origins may differ; 16-wide packets, so keep
+  /// neighbouring rays coherent); for the renderer and the ideal sensor.
+  /// Sizes must match (std::invalid_argument otherwise).
   void IntersectMany(std::span<const Eigen::Vector3f> origins_W,
                      std::span<const Eigen::Vector3f> dirs_W,
                      std::span<std::optional<Hit>> hits) const;
 
   /// Distance from p_W to the nearest surface point, or +inf if nothing lies
-  /// within max_radius_m (Embree point query).
+  /// within max_radius_m (Embree point query, exact closest point on each
+  /// candidate triangle, float precision: ~1e-6 m at 10 m).
   double Clearance(const Eigen::Vector3d& p_W, double max_radius_m = 1e30) const;
 
   /// Occluded test for a segment (shadow-ray style).

@@ -10,7 +10,9 @@
 
 namespace wallflow::worlds {
 
-/// A suggested start for the vehicle.
+/// A suggested start for the vehicle: position p_WB (m) and yaw (rad, heading
+/// about +z_W from +x_W). Built-in 2D worlds start 1 m from a wall, parallel to
+/// it, wall on the left (bearing +pi/2), at 1 m height; see docs/worlds.md.
 struct StartPose {
   Eigen::Vector3d p_WB{0, 0, 1};
   double yaw_rad = 0.0;
