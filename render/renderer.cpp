@@ -218,7 +218,7 @@ RenderedFrame Renderer::Render(const Eigen::Isometry3d& X_WB) const {
   const float sky = options_.sky_grey;
 
   auto to_byte = [](float v) {
-    return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+    return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
   };
   TraceTiles(*scene_, *rays_, X_WB, [&](int i, const Eigen::Vector3f& dir_W, const std::optional<Hit>& hit) {
     Eigen::Vector3f colour;

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -112,17 +113,15 @@ MipTexture MipTexture::FromFloat(const cv::Mat& image) {
     throw std::invalid_argument("MipTexture::FromFloat: need CV_32FC3 or CV_32FC1");
   }
   MipTexture t;
+  t.channels_ = image.channels();
   Level l0;
   l0.width = image.cols;
   l0.height = image.rows;
-  l0.bgr.resize(static_cast<std::size_t>(l0.width) * l0.height * 3);
-  const int ch = image.channels();
+  l0.bgr.resize(static_cast<std::size_t>(l0.width) * l0.height * t.channels_);
   for (int r = 0; r < image.rows; ++r) {
     const float* row = image.ptr<float>(r);
-    for (int c = 0; c < image.cols; ++c) {
-      float* out = &l0.bgr[(static_cast<std::size_t>(r) * l0.width + c) * 3];
-      for (int k = 0; k < 3; ++k) out[k] = row[c * ch + (ch == 1 ? 0 : k)];
-    }
+    std::copy(row, row + static_cast<std::size_t>(image.cols) * t.channels_,
+              &l0.bgr[static_cast<std::size_t>(r) * l0.width * t.channels_]);
   }
   t.levels_.push_back(std::move(l0));
   t.BuildPyramid();
@@ -137,45 +136,68 @@ void MipTexture::BuildPyramid() {
     Level dst;
     dst.width = std::max(1, src.width / 2);
     dst.height = std::max(1, src.height / 2);
-    dst.bgr.assign(static_cast<std::size_t>(dst.width) * dst.height * 3, 0.0f);
+    dst.bgr.assign(static_cast<std::size_t>(dst.width) * dst.height * channels_, 0.0f);
     for (int r = 0; r < dst.height; ++r) {
       const int r0 = std::min(src.height - 1, 2 * r);
       const int r1 = (r == dst.height - 1) ? src.height - 1 : std::min(src.height - 1, 2 * r + 1);
       for (int c = 0; c < dst.width; ++c) {
         const int c0 = std::min(src.width - 1, 2 * c);
         const int c1 = (c == dst.width - 1) ? src.width - 1 : std::min(src.width - 1, 2 * c + 1);
+        const int ch = channels_;
         float acc[3] = {0, 0, 0};
         int n = 0;
         for (int rr = r0; rr <= r1; ++rr) {
           for (int cc = c0; cc <= c1; ++cc) {
-            const float* p = &src.bgr[(static_cast<std::size_t>(rr) * src.width + cc) * 3];
-            acc[0] += p[0];
-            acc[1] += p[1];
-            acc[2] += p[2];
+            const float* p = &src.bgr[(static_cast<std::size_t>(rr) * src.width + cc) * ch];
+            for (int k = 0; k < ch; ++k) acc[k] += p[k];
             ++n;
           }
         }
-        float* out = &dst.bgr[(static_cast<std::size_t>(r) * dst.width + c) * 3];
-        for (int k = 0; k < 3; ++k) out[k] = acc[k] / n;
+        float* out = &dst.bgr[(static_cast<std::size_t>(r) * dst.width + c) * ch];
+        for (int k = 0; k < ch; ++k) out[k] = acc[k] / n;
       }
     }
     levels_.push_back(std::move(dst));
   }
 }
 
+namespace {
+/// floor for |x| < 2^31 without a libm call (std::floor is one without SSE4.1).
+inline int FloorToInt(float x) {
+  const int i = static_cast<int>(x);
+  return x < static_cast<float>(i) ? i - 1 : i;
+}
+
+/// Splits a repeating coordinate (texel units, centres at i + 0.5) into the two
+/// wrapped texel indices and the blend weight, without integer division.
+inline void WrapPair(float coord01, int n, int* i0, int* i1, float* a) {
+  const float f = coord01 - static_cast<float>(FloorToInt(coord01));  // [0, 1]
+  const float x = f * static_cast<float>(n) - 0.5f;  // [-0.5, n - 0.5]
+  int k = FloorToInt(x);  // -1 .. n - 1
+  *a = x - static_cast<float>(k);
+  if (k >= n) k -= n;
+  *i0 = k < 0 ? k + n : k;
+  *i1 = k + 1 >= n ? k + 1 - n : k + 1;
+}
+}  // namespace
+
 Eigen::Vector3f MipTexture::SampleLevel(float s, float t, int level) const {
   const Level& l = levels_[std::clamp(level, 0, num_levels() - 1)];
   // Texel centres at (i + 0.5) / W; t = 1 is the top row.
-  const float x = s * l.width - 0.5f;
-  const float y = (1.0f - t) * l.height - 0.5f;
-  const float xf = std::floor(x), yf = std::floor(y);
-  const float ax = x - xf, ay = y - yf;
-  const int x0 = Wrap(static_cast<int>(xf), l.width), x1 = Wrap(static_cast<int>(xf) + 1, l.width);
-  const int y0 = Wrap(static_cast<int>(yf), l.height), y1 = Wrap(static_cast<int>(yf) + 1, l.height);
-  const float* p00 = &l.bgr[(static_cast<std::size_t>(y0) * l.width + x0) * 3];
-  const float* p01 = &l.bgr[(static_cast<std::size_t>(y0) * l.width + x1) * 3];
-  const float* p10 = &l.bgr[(static_cast<std::size_t>(y1) * l.width + x0) * 3];
-  const float* p11 = &l.bgr[(static_cast<std::size_t>(y1) * l.width + x1) * 3];
+  int x0, x1, y0, y1;
+  float ax, ay;
+  WrapPair(s, l.width, &x0, &x1, &ax);
+  WrapPair(1.0f - t, l.height, &y0, &y1, &ay);
+  const int ch = channels_;
+  const float* p00 = &l.bgr[(static_cast<std::size_t>(y0) * l.width + x0) * ch];
+  const float* p01 = &l.bgr[(static_cast<std::size_t>(y0) * l.width + x1) * ch];
+  const float* p10 = &l.bgr[(static_cast<std::size_t>(y1) * l.width + x0) * ch];
+  const float* p11 = &l.bgr[(static_cast<std::size_t>(y1) * l.width + x1) * ch];
+  if (ch == 1) {
+    const float top = p00[0] + ax * (p01[0] - p00[0]);
+    const float bottom = p10[0] + ax * (p11[0] - p10[0]);
+    return Eigen::Vector3f::Constant(top + ay * (bottom - top));
+  }
   Eigen::Vector3f out;
   for (int k = 0; k < 3; ++k) {
     const float top = p00[k] + ax * (p01[k] - p00[k]);
@@ -185,9 +207,23 @@ Eigen::Vector3f MipTexture::SampleLevel(float s, float t, int level) const {
   return out;
 }
 
+namespace {
+/// log2 for LOD selection: exact at powers of two, linear in between (error
+/// < 0.09 levels), continuous and monotonic, and free of libm.
+inline float FastLog2(float x) {
+  // x = (1 + m) 2^e for a normal positive float: e from the exponent bits, m
+  // from the mantissa bits.
+  std::uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const int e = static_cast<int>((bits >> 23) & 0xFFu) - 127;
+  const float m = static_cast<float>(bits & 0x7FFFFFu) * (1.0f / 8388608.0f);
+  return static_cast<float>(e) + m;
+}
+}  // namespace
+
 Eigen::Vector3f MipTexture::Sample(float s, float t, float footprint_texels) const {
   if (!(footprint_texels > 1.0f)) return SampleLevel(s, t, 0);
-  const float lod = std::min(std::log2(footprint_texels), static_cast<float>(num_levels() - 1));
+  const float lod = std::min(FastLog2(footprint_texels), static_cast<float>(num_levels() - 1));
   const int l0 = static_cast<int>(lod);
   const float frac = lod - l0;
   const Eigen::Vector3f a = SampleLevel(s, t, l0);

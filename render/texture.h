@@ -16,8 +16,8 @@
 
 namespace wallflow::render {
 
-/// A mip-mapped texture: 3 float channels (B, G, R) in [0, 1], repeat
-/// addressing. Texture coordinates (s, t) follow the OpenGL/assimp convention:
+/// A mip-mapped texture: float B, G, R in [0, 1] (or one grey channel,
+/// returned replicated), repeat addressing. Texture coordinates (s, t) follow the OpenGL/assimp convention:
 /// s = 0 the image's left edge, t = 0 its BOTTOM edge (t = 1 the top row), one
 /// unit the whole image. Immutable once built; safe to sample from many threads.
 class MipTexture {
@@ -26,7 +26,8 @@ class MipTexture {
   /// CV_8UC1 (grey). Throws std::invalid_argument on an empty image or another type.
   explicit MipTexture(const cv::Mat& image);
 
-  /// From a float image CV_32FC3 (BGR) or CV_32FC1 with values in [0, 1].
+  /// From a float image CV_32FC3 (BGR) or CV_32FC1 (grey, stored as one
+  /// channel) with values in [0, 1].
   static MipTexture FromFloat(const cv::Mat& image);
 
   int width() const { return levels_.front().width; }
@@ -34,7 +35,9 @@ class MipTexture {
   int num_levels() const { return static_cast<int>(levels_.size()); }
 
   /// Trilinear sample at (s, t). footprint_texels is the width of the pixel's
-  /// footprint in level-0 texels; <= 1 samples level 0 bilinearly.
+  /// footprint in level-0 texels; <= 1 samples level 0 bilinearly. The level of
+  /// detail is log2(footprint) at powers of two and linear in the footprint in
+  /// between (a cheap, continuous, monotonic log2).
   Eigen::Vector3f Sample(float s, float t, float footprint_texels) const;
 
   /// Bilinear sample of one pyramid level (level clamped to the valid range).
@@ -44,8 +47,9 @@ class MipTexture {
   struct Level {
     int width = 0;
     int height = 0;
-    std::vector<float> bgr;  ///< Row-major, 3 floats per texel, row 0 = top.
+    std::vector<float> bgr;  ///< Row-major, channels_ floats per texel, row 0 = top.
   };
+  int channels_ = 3;
   MipTexture() = default;
   void BuildPyramid();
   std::vector<Level> levels_;

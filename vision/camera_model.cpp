@@ -331,7 +331,7 @@ std::optional<Eigen::Vector3d> CameraModel::PixelToRay(const Eigen::Vector2d& uv
   const double theta_max = ThetaMax(projection_, fov_rad_);
   const double xn = (uv.x() - principal_px_.x()) / focal_xy_px_.x();
   const double yn = (uv.y() - principal_px_.y()) / focal_xy_px_.y();
-  const double rd = std::hypot(xn, yn);
+  const double rd = std::sqrt(xn * xn + yn * yn);
   if (rd == 0.0) return Eigen::Vector3d::UnitX();
   if (projection_ != Projection::kPinhole && rd > radial.d(theta_max) * (1.0 + 1e-12)) {
     return std::nullopt;
@@ -349,14 +349,14 @@ std::optional<Eigen::Vector2d> CameraModel::RayToPixel(const Eigen::Vector3d& ra
   switch (projection_) {
     case Projection::kEquirect: {
       const double alpha = std::atan2(y, x);
-      const double beta = std::atan2(z, std::hypot(x, y));
+      const double beta = std::atan2(z, std::sqrt(x * x + y * y));
       double u = 0.5 * w * (1.0 - alpha / kPi);
       if (u >= w) u -= w;
       if (u < 0.0) u += w;
       return Eigen::Vector2d(u, h * (0.5 - beta / kPi));
     }
     case Projection::kCylinder: {
-      const double rho = std::hypot(x, y);
+      const double rho = std::sqrt(x * x + y * y);
       if (rho == 0.0) return std::nullopt;
       const double alpha = std::atan2(y, x);
       double u = 0.5 * w * (1.0 - alpha / kPi);
@@ -368,7 +368,7 @@ std::optional<Eigen::Vector2d> CameraModel::RayToPixel(const Eigen::Vector3d& ra
     }
     default: break;
   }
-  const double s = std::hypot(y, z);
+  const double s = std::sqrt(y * y + z * z);
   const double theta = std::atan2(s, x);
   const double theta_max = ThetaMax(projection_, fov_rad_);
   if (projection_ == Projection::kPinhole ? !(theta < theta_max) : theta > theta_max + 1e-12) {

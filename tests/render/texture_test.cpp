@@ -52,11 +52,14 @@ TEST(MipTexture, PyramidLevelsAreBoxAverages) {
   }
   // A footprint of the whole texture samples the 1x1 level: the mean.
   EXPECT_NEAR(t.Sample(0.3f, 0.7f, 1000.0f)[1], 0.5f, kTol);
-  // Between levels the sample blends linearly: footprint 2^1.5 texels.
+  // Between levels the sample blends linearly, with the level of detail linear in
+  // the footprint between powers of two: 3 texels is level 1.5.
   const MipTexture ramp(Checker(16, 4));
   const float s = 0.03f, tt = 0.97f;
   const float l1 = ramp.SampleLevel(s, tt, 1)[0], l2 = ramp.SampleLevel(s, tt, 2)[0];
-  EXPECT_NEAR(ramp.Sample(s, tt, std::pow(2.0f, 1.5f))[0], 0.5f * (l1 + l2), 1e-5f);
+  EXPECT_NEAR(ramp.Sample(s, tt, 3.0f)[0], 0.5f * (l1 + l2), 1e-5f);
+  // Exactly at a power of two: that level alone.
+  EXPECT_NEAR(ramp.Sample(s, tt, 4.0f)[0], ramp.SampleLevel(s, tt, 2)[0], 1e-6f);
 }
 
 TEST(MipTexture, RejectsEmptyAndUnsupportedImages) {

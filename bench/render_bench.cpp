@@ -1,0 +1,235 @@
+// Renderer speed in the corner_room world at the start pose, equirect
+// 256x128 / 512x256 / 1024x512, on 1 and 2 threads (tbb::global_control):
+//   RawEmbree      primary rays only: rtcIntersect16 over the same 16x16 tiles
+//                  and the same scene flags as render::Scene, no shading, no output
+//   Depth          Renderer::RenderDepth (Scene::IntersectMany + depth image)
+//   Render         Renderer::Render: image (BGR + grey) + depth + textured mask
+//   TrueFlowDepth  true flow with occlusion judged on frame 2's depth
+//   TrueFlowRays   true flow with occlusion by casting segments
+//   FrameAndFlow   steady state of a dataset: render frame k (image + depth) and
+//                  the true flow k-1 -> k from the two depth images
+// Counters: rays_per_s (pixels per second), ms_per_frame.
+#include <benchmark/benchmark.h>
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <array>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "render/renderer.h"
+#include "render/scene.h"
+#include "render/true_flow.h"
+#include "vision/camera_model.h"
+#include "worlds/world.h"
+
+namespace {
+
+using wallflow::render::BodyPose;
+using wallflow::render::RayTable;
+using wallflow::render::Renderer;
+using wallflow::render::Scene;
+
+struct Fixture {
+  wallflow::worlds::World world;
+  std::unique_ptr<Scene> scene;
+  Fixture() : world(wallflow::worlds::MakeBuiltinWorld("corner_room")) {
+    scene = std::make_unique<Scene>(world.meshes, world.materials);
+  }
+};
+
+Fixture& World() {
+  static Fixture f;
+  return f;
+}
+
+Eigen::Isometry3d StartPose() {
+  const auto& s = World().world.start;
+  return BodyPose(s.p_WB, s.yaw_rad);
+}
+
+/// A bare Embree scene of the same meshes with render::Scene's settings.
+struct RawEmbree {
+  RTCDevice device;
+  RTCScene scene;
+  explicit RawEmbree(const std::vector<wallflow::render::Mesh>& meshes) {
+    device = rtcNewDevice(nullptr);
+    scene = rtcNewScene(device);
+    rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+    for (const auto& m : meshes) {
+      RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                            12, m.positions_W.size() + 1));
+      for (std::size_t i = 0; i < m.positions_W.size(); ++i) {
+        v[3 * i] = m.positions_W[i].x();
+        v[3 * i + 1] = m.positions_W[i].y();
+        v[3 * i + 2] = m.positions_W[i].z();
+      }
+      auto* idx = static_cast<unsigned*>(
+          rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 12, m.triangles.size()));
+      for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+        for (int k = 0; k < 3; ++k) idx[3 * t + k] = static_cast<unsigned>(m.triangles[t][k]);
+      }
+      rtcCommitGeometry(g);
+      rtcAttachGeometry(scene, g);
+      rtcReleaseGeometry(g);
+    }
+    rtcCommitScene(scene);
+  }
+  ~RawEmbree() {
+    rtcReleaseScene(scene);
+    rtcReleaseDevice(device);
+  }
+};
+
+wallflow::vision::CameraRig Rig(int width) {
+  return wallflow::vision::CameraRig{
+      wallflow::vision::CameraModel::Parse("equirect:" + std::to_string(width) + "x" + std::to_string(width / 2))};
+}
+
+void Report(benchmark::State& state, int width) {
+  const double pixels = static_cast<double>(width) * (width / 2);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(pixels, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["ms_per_frame"] = benchmark::Counter(
+      1e-3, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+void BM_RawEmbree(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  static RawEmbree raw(World().world.meshes);
+  const RayTable rays(Rig(width));
+  const Eigen::Isometry3d X = StartPose();
+  const Eigen::Matrix3f R_WC = X.linear().cast<float>();
+  const Eigen::Vector3f p = X.translation().cast<float>();
+  // World directions precomputed: this measures Embree alone.
+  std::vector<Eigen::Vector3f> dirs(static_cast<std::size_t>(rays.width()) * rays.height());
+  for (std::size_t i = 0; i < dirs.size(); ++i) dirs[i] = R_WC * rays.ray_C(static_cast<int>(i));
+  std::vector<float> tfar(dirs.size());
+  for (auto _ : state) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, rays.num_tiles()), [&](const tbb::blocked_range<int>& range) {
+      for (int tile = range.begin(); tile != range.end(); ++tile) {
+        const auto px = rays.tile_pixels(tile);
+        for (std::size_t s = 0; s < px.size(); s += 16) {
+          const std::size_t n = std::min<std::size_t>(16, px.size() - s);
+          alignas(64) RTCRayHit16 rh;
+          alignas(64) int valid[16];
+          for (std::size_t k = 0; k < 16; ++k) {
+            const bool on = k < n;
+            const Eigen::Vector3f& d = dirs[px[s + (on ? k : 0)]];
+            valid[k] = on ? -1 : 0;
+            rh.ray.org_x[k] = p.x();
+            rh.ray.org_y[k] = p.y();
+            rh.ray.org_z[k] = p.z();
+            rh.ray.dir_x[k] = d.x();
+            rh.ray.dir_y[k] = d.y();
+            rh.ray.dir_z[k] = d.z();
+            rh.ray.tnear[k] = 0.0f;
+            rh.ray.tfar[k] = std::numeric_limits<float>::max();
+            rh.ray.time[k] = 0.0f;
+            rh.ray.mask[k] = 0xFFFFFFFFu;
+            rh.ray.id[k] = 0;
+            rh.ray.flags[k] = 0;
+            rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+          }
+          RTCIntersectContext ctx;
+          rtcInitIntersectContext(&ctx);
+          ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+          rtcIntersect16(valid, raw.scene, &ctx, &rh);
+          for (std::size_t k = 0; k < n; ++k) tfar[px[s + k]] = rh.ray.tfar[k];
+        }
+      }
+    });
+    benchmark::DoNotOptimize(tfar.data());
+  }
+  Report(state, width);
+}
+
+void BM_Depth(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  const Renderer renderer(*World().scene, Rig(width));
+  const Eigen::Isometry3d X = StartPose();
+  for (auto _ : state) benchmark::DoNotOptimize(renderer.RenderDepth(X).data);
+  Report(state, width);
+}
+
+void BM_Render(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  const Renderer renderer(*World().scene, Rig(width));
+  const Eigen::Isometry3d X = StartPose();
+  for (auto _ : state) benchmark::DoNotOptimize(renderer.Render(X).bgr.data);
+  Report(state, width);
+}
+
+Eigen::Isometry3d NextPose() {
+  // 1 m/s forward for 1/30 s, turning at 0.5 rad/s.
+  const auto& s = World().world.start;
+  const Eigen::Isometry3d X = StartPose();
+  return BodyPose(s.p_WB + X.linear() * Eigen::Vector3d(1.0 / 30, 0, 0), s.yaw_rad + 0.5 / 30);
+}
+
+void BM_TrueFlowDepth(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  const Renderer renderer(*World().scene, Rig(width));
+  const Eigen::Isometry3d X1 = StartPose(), X2 = NextPose();
+  const cv::Mat d1 = renderer.RenderDepth(X1), d2 = renderer.RenderDepth(X2);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        wallflow::render::ComputeTrueFlow(renderer.rays(), d1, X1, X2, d2).flow_px_per_frame.data);
+  }
+  Report(state, width);
+}
+
+void BM_TrueFlowRays(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  const Renderer renderer(*World().scene, Rig(width));
+  const Eigen::Isometry3d X1 = StartPose(), X2 = NextPose();
+  const cv::Mat d1 = renderer.RenderDepth(X1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        wallflow::render::ComputeTrueFlow(renderer.rays(), d1, X1, X2, *World().scene).flow_px_per_frame.data);
+  }
+  Report(state, width);
+}
+
+void BM_FrameAndFlow(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  const Renderer renderer(*World().scene, Rig(width));
+  const Eigen::Isometry3d X1 = StartPose(), X2 = NextPose();
+  const cv::Mat d1 = renderer.RenderDepth(X1);
+  for (auto _ : state) {
+    const auto frame = renderer.Render(X2);
+    benchmark::DoNotOptimize(
+        wallflow::render::ComputeTrueFlow(renderer.rays(), d1, X1, X2, frame.depth_m).flow_px_per_frame.data);
+  }
+  Report(state, width);
+}
+
+void Args(benchmark::internal::Benchmark* b) {
+  for (int threads : {1, 2}) {
+    for (int width : {256, 512, 1024}) b->Args({width, threads});
+  }
+  b->ArgNames({"width", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
+BENCHMARK(BM_RawEmbree)->Apply(Args);
+BENCHMARK(BM_Depth)->Apply(Args);
+BENCHMARK(BM_Render)->Apply(Args);
+BENCHMARK(BM_TrueFlowDepth)->Apply(Args);
+BENCHMARK(BM_TrueFlowRays)->Apply(Args);
+BENCHMARK(BM_FrameAndFlow)->Apply(Args);
+
+}  // namespace
+
+BENCHMARK_MAIN();
