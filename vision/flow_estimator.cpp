@@ -28,7 +28,9 @@ struct MethodSpec {
 // Minimum sides: DIS builds a pyramid down to patches of 8 px and crashed on
 // images only a few patches wide; 16 px keeps at least two patches at the
 // finest scale it uses. The other methods get the same floor; SimpleFlow and
-// DeepFlow build deeper pyramids and need more.
+// DeepFlow build deeper pyramids and need more. OpenCV 4.6's PCAFlow corrupts
+// the heap on images 48 rows high (measured: 300x48, 450x48 and 584x48 abort
+// in malloc; 56 and 64 rows work), so it gets 64.
 const std::vector<MethodSpec>& Methods() {
   static const std::vector<MethodSpec> methods = {
       {"dis-ultrafast",
@@ -41,7 +43,7 @@ const std::vector<MethodSpec>& Methods() {
       {"farneback", [] { return cv::FarnebackOpticalFlow::create(); }, false, 16},
       {"tvl1", [] { return cv::optflow::createOptFlow_DualTVL1(); }, false, 16},
       {"deepflow", [] { return cv::optflow::createOptFlow_DeepFlow(); }, false, 32},
-      {"pcaflow", [] { return cv::optflow::createOptFlow_PCAFlow(); }, false, 32},
+      {"pcaflow", [] { return cv::optflow::createOptFlow_PCAFlow(); }, false, 64},
       {"rlof", [] { return cv::optflow::DenseRLOFOpticalFlow::create(); }, true, 16},
       {"simpleflow", [] { return cv::optflow::createOptFlow_SimpleFlow(); }, true, 32},
       {"sparsetodense", [] { return cv::optflow::createOptFlow_SparseToDense(); }, false, 16},

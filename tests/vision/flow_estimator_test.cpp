@@ -61,6 +61,10 @@ TEST(FlowEstimator, RejectsTooSmallMismatchedAndColourImages) {
   const cv::Mat a(64, 64, CV_8UC1, cv::Scalar(0)), b(64, 32, CV_8UC1, cv::Scalar(0));
   EXPECT_THAT([&] { est->Estimate(a, b); },
               ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("differ")));
+  // OpenCV 4.6's PCAFlow corrupts its heap on 48-row images: refused up front.
+  const cv::Mat band(48, 450, CV_8UC1, cv::Scalar(0));
+  EXPECT_THAT([&] { MakeFlowEstimator("pcaflow")->Estimate(band, band); },
+              ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr(">= 64")));
   const cv::Mat colour(64, 64, CV_8UC3, cv::Scalar(0, 0, 0));
   EXPECT_THAT([&] { est->Estimate(colour, colour); },
               ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("grey")));
