@@ -19,15 +19,20 @@ run qcurve --theta-r 0 --out "$R/fig2_0" | tee "$R/fig2_0.txt"
 cp "$R/fig2_3pi2/qcurve.png" "$IMG/fig2_qcurve_3pi2.png"
 cp "$R/fig2_0/qcurve.png" "$IMG/fig2_qcurve_0.png"
 
-# Fig 4: theta_r = 0 with full flow and two partial masks (flow only in some sectors).
+# Fig 4: theta_r = 0 with full flow and partial masks. Section 3 uses only the
+# bearings where flow is present both at beta and beta + pi/2 (after the
+# antipodal extension), so each mask is given in pairs a quarter turn apart.
 rm -rf "$R/fig4_full" "$R/fig4_a" "$R/fig4_b" "$R/fig4_c"
+M_A=0:40deg,100:130deg
+M_B=20:70deg,110:160deg
+M_C=30:45deg,120:135deg
 run qcurve --theta-r 0 --out "$R/fig4_full" \
-  --overlay-mask 20:70deg,110:160deg --overlay-mask 30:60deg --overlay-mask 60:89deg \
-  | tee "$R/fig4_full.txt"
-run qcurve --theta-r 0 --mask 20:70deg,110:160deg --out "$R/fig4_a" | tee "$R/fig4_a.txt"
-run qcurve --theta-r 0 --mask 30:60deg --out "$R/fig4_b" | tee "$R/fig4_b.txt"
-run qcurve --theta-r 0 --mask 60:89deg --out "$R/fig4_c" | tee "$R/fig4_c.txt"
+  --overlay-mask "$M_A" --overlay-mask "$M_B" --overlay-mask "$M_C" | tee "$R/fig4_full.txt"
+run qcurve --theta-r 0 --mask "$M_A" --out "$R/fig4_a" | tee "$R/fig4_a.txt"
+run qcurve --theta-r 0 --mask "$M_B" --out "$R/fig4_b" | tee "$R/fig4_b.txt"
+run qcurve --theta-r 0 --mask "$M_C" --out "$R/fig4_c" | tee "$R/fig4_c.txt"
 cp "$R/fig4_full/qcurve.png" "$IMG/fig4_qcurve_masks.png"
+cp "$R/fig4_a/qcurve.png" "$IMG/fig4_qcurve_mask_a.png"
 
 # Fig 5: no distance regulation in the corner room (10 simulated minutes).
 rm -rf "$R/fig5"
@@ -52,21 +57,5 @@ run sim --world corner_room --duration 12h --flow-noise-rel 0.116 --out "$R/fig7
 cp "$R/fig7/map.png" "$IMG/fig7_map.png"
 cp "$R/fig7/clearance.png" "$IMG/fig7_clearance.png"
 
-# Fig 7 seed sweep.
-SEEDS=${SWEEP_SEEDS:-20}
-DUR=${SWEEP_DURATION:-12h}
-sweep="$R/fig7_sweep.csv"
-echo "seed,duration_s,collisions,contact_steps,min_clearance_m,mean_clearance_m,wall_time_s" > "$sweep"
-for seed in $(seq 1 "$SEEDS"); do
-  out="$R/fig7_seed$seed"
-  rm -rf "$out"
-  run sim --world corner_room --duration "$DUR" --flow-noise-rel 0.116 --seed "$seed" \
-    --out "$out" --no-progress --no-map --log-every 1200 > /dev/null
-  python3 - "$out/summary.json" "$seed" >> "$sweep" <<'PY'
-import json, sys
-s = json.load(open(sys.argv[1]))
-print(f"{sys.argv[2]},{s['sim_time_s']},{s['collisions']},{s['contact_steps']},"
-      f"{s['min_clearance_m']:.4f},{s['mean_clearance_m']:.4f},{s['wall_time_s']:.2f}")
-PY
-done
-cat "$sweep"
+# Fig 7 seed sweep (its own script so that it can run alone, in the background).
+docs/scripts/paper2d_sweep.sh "$W"
