@@ -98,95 +98,21 @@ TEST(TerrainFollower, ResampledFlowMatchesDirectSampling) {
   EXPECT_GT(std::count(r2.valid.begin(), r2.valid.end(), 0), 0);
 }
 
-FlightLog3D FlyTerrain(const AnalyticScene3D& scene, double h0, double pitch0) {
+TEST(TerrainFollower, ClosedLoopSettlesAtTheDesiredHeightOverFlatGround) {
+  // One short flight (slopes, a sinusoid and a wall are in closed_loop_3d_slow_test):
+  // from 2 m, nose up 0.3 rad, desired 1 m; a plane is the exact model.
   FlightOptions3D o;
   o.n_azimuth = 32;
   o.n_elevation = 16;
-  o.duration_s = 40.0;
+  o.duration_s = 15.0;
+  o.dt_s = 0.04;
   o.steer_yaw = false;
   o.steer_pitch = true;
-  o.terrain.plane.mu_ref_per_s = 1.0;  // 1 m at 1 m/s
   o.terrain.plane.steering_gain_per_s = 0.5;
-  return FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d(0, 0, h0), 0.0, pitch0}, o);
-}
-
-// Clearance range over the second half of a flight.
-std::pair<double, double> LateClearance(const FlightLog3D& log) {
-  double lo = 1e9, hi = -1e9;
-  const double t_end = log.samples.back().t_s;
-  for (const auto& f : log.samples) {
-    if (f.t_s < t_end / 2) continue;
-    lo = std::min(lo, f.clearance_m);
-    hi = std::max(hi, f.clearance_m);
-  }
-  return {lo, hi};
-}
-
-TEST(TerrainFollower, HoldsTheDesiredHeightOverFlatAndSlopedGround) {
-  // A plane is the exact model: the height converges to mu_r-defined 1 m.
-  constexpr double kTol_m = 0.01;
-  for (double slope : {0.0, 0.2, -0.3}) {
-    AnalyticScene3D scene;
-    scene.planes.push_back({Eigen::Vector3d(slope, 0, -1).normalized(), 0.0});
-    for (double pitch0 : {-0.3, 0.0, 0.4}) {
-      const FlightLog3D log = FlyTerrain(scene, 2.0, pitch0);
-      ASSERT_FALSE(log.collided) << slope << " " << pitch0;
-      const auto [lo, hi] = LateClearance(log);
-      EXPECT_NEAR(lo, 1.0, kTol_m) << "slope=" << slope << " pitch0=" << pitch0;
-      EXPECT_NEAR(hi, 1.0, kTol_m) << "slope=" << slope << " pitch0=" << pitch0;
-      // Flying parallel to the slope: pitch = atan(slope).
-      EXPECT_NEAR(log.samples.back().state.pitch_rad, std::atan(slope), 0.01);
-    }
-  }
-}
-
-TEST(TerrainFollower, KeepsClearanceWithinBoundsOverUndulatingGround) {
-  // z = 0.5 sin(2 pi x / 10): slopes up to 0.31. The law sees a locally planar ground,
-  // so it lags the undulation; measured late clearance [0.92, 1.09] m for 1 m desired.
-  // Bound: within 20 % of the desired height, and never a collision.
-  AnalyticScene3D scene;
-  scene.sinusoid = true;
-  scene.sinusoid_amplitude_m = 0.5;
-  scene.sinusoid_wavelength_m = 10.0;
-  const FlightLog3D log = FlyTerrain(scene, 2.0, 0.0);
+  const FlightLog3D log = FlyAnalytic(FlatGround(), Vehicle3DState{Eigen::Vector3d(0, 0, 2.0), 0.0, 0.3}, o);
   ASSERT_FALSE(log.collided);
-  const auto [lo, hi] = LateClearance(log);
-  EXPECT_GT(lo, 0.8);
-  EXPECT_LT(hi, 1.2);
-  EXPECT_GT(hi - lo, 0.02) << "the undulation should show in the clearance";
-}
-
-TEST(WallTerrainFollower, FollowsAWallAndTheGroundBelowItAtOnce) {
-  // Wall y = 2 on the left and ground z = 0; desired 2 m from the wall, 1 m above the
-  // ground. Where rays see both surfaces their contributions do not add (the nearer
-  // hides the farther), which couples the two laws: measured steady state 1.32 m from
-  // the wall and 0.81 m above the ground (docs/paper-3d.md). Bound: no collision, both
-  // clearances steady within 0.02 m and within 40 % of the desired values.
-  AnalyticScene3D scene = FlatGround();
-  scene.planes.push_back({Eigen::Vector3d(0, 1, 0), 2.0});
-  FlightOptions3D o;
-  o.n_azimuth = 32;
-  o.n_elevation = 16;
-  o.duration_s = 60.0;
-  o.steer_yaw = true;
-  o.steer_pitch = true;
-  o.wall.mu_ref_per_s = 0.5;
-  o.wall.steering_gain_per_s = 0.5;
-  o.terrain.plane.mu_ref_per_s = 1.0;
-  o.terrain.plane.steering_gain_per_s = 0.5;
-  const FlightLog3D log = FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d(0, 0, 1.0), 0.0, 0.0}, o);
-  ASSERT_FALSE(log.collided);
-  double wlo = 1e9, whi = -1e9, glo = 1e9, ghi = -1e9;
-  for (const auto& f : log.samples) {
-    if (f.t_s < 30) continue;
-    const double wall = 2.0 - f.state.p_W.y(), ground = f.state.p_W.z();
-    wlo = std::min(wlo, wall), whi = std::max(whi, wall), glo = std::min(glo, ground), ghi = std::max(ghi, ground);
-  }
-  EXPECT_LT(whi - wlo, 0.02);
-  EXPECT_LT(ghi - glo, 0.02);
-  EXPECT_NEAR(0.5 * (wlo + whi), 2.0, 0.8);
-  EXPECT_NEAR(0.5 * (glo + ghi), 1.0, 0.4);
-  EXPECT_LT(std::abs(std::sin(log.samples.back().state.yaw_rad)), 0.01);  // parallel to the wall
+  EXPECT_NEAR(log.samples.back().clearance_m, 1.0, 0.01);
+  EXPECT_NEAR(log.samples.back().state.pitch_rad, 0.0, 0.01);
 }
 
 }  // namespace

@@ -124,44 +124,21 @@ TEST(WallFollower3D, RejectsBadParametersAndGrids) {
   EXPECT_THROW(follower.Update(bad), std::invalid_argument);
 }
 
-// The paper's scenario in closed loop: a level vehicle, a plane whose normal is tilted
-// by psi out of the horizontal, heading steered by q, distance regulated.
-FlightLog3D FlyAtTiltedWall(double theta0, double psi, double d0, double duration_s,
-                            DistanceMeasure measure) {
+TEST(WallFollower3D, ClosedLoopTurnsParallelFromAHeadOnStart) {
+  // One short flight (the sweep over headings and tilts is in closed_loop_3d_slow_test):
+  // straight at a vertical plane 2 m away, desired 1 m; after 15 s parallel at 1 m.
   AnalyticScene3D scene;
-  scene.planes.push_back({Eigen::Vector3d(0, std::cos(psi), std::sin(psi)), d0});
+  scene.planes.push_back({Eigen::Vector3d(0, 1, 0), 2.0});
   FlightOptions3D o;
   o.n_azimuth = 32;
   o.n_elevation = 16;
-  o.duration_s = duration_s;
-  o.dt_s = 0.02;
-  o.wall.mu_ref_per_s = 1.0;  // 1 m at 1 m/s
-  o.wall.gain_k_s = 1.0;
+  o.duration_s = 15.0;
+  o.dt_s = 0.04;
   o.wall.steering_gain_per_s = 0.5;
-  o.wall.distance_measure = measure;
-  return FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d::Zero(), theta0, 0.0}, o);
-}
-
-TEST(WallFollower3D, ClosedLoopConvergesToWallParallelFlightFromASpreadOfHeadings) {
-  // After 25 s (about 25 distance-time constants of the regulation) the heading is
-  // parallel to the plane's horizontal trace and the distance is the desired one:
-  // 1 m along the normal with the paper's mu (kTotal), 1 m in the yaw plane, i.e.
-  // cos(psi) m along the normal, with kInPlane.
-  constexpr double kHeadingTol_rad = 0.02, kDistanceTol_m = 0.03;
-  for (const DistanceMeasure measure : {DistanceMeasure::kTotal, DistanceMeasure::kInPlane}) {
-  for (double psi : {0.0, 0.5}) {
-    const double desired_m = measure == DistanceMeasure::kTotal ? 1.0 : std::cos(psi);
-    for (double theta0 = -3.0; theta0 < 3.1; theta0 += 0.5) {
-      const FlightLog3D log = FlyAtTiltedWall(theta0, psi, 2.0, 25.0, measure);
-      ASSERT_FALSE(log.collided) << "theta0=" << theta0 << " psi=" << psi;
-      const FlightSample3D& end = log.samples.back();
-      // Parallel: yaw = 0 (plane left) or pi (plane right), i.e. sin(yaw) = 0.
-      EXPECT_LT(std::abs(std::sin(end.state.yaw_rad)), kHeadingTol_rad)
-          << "theta0=" << theta0 << " psi=" << psi << " yaw=" << end.state.yaw_rad;
-      EXPECT_NEAR(end.clearance_m, desired_m, kDistanceTol_m) << "theta0=" << theta0 << " psi=" << psi;
-    }
-  }
-  }
+  const FlightLog3D log = FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d::Zero(), 1.4, 0.0}, o);
+  ASSERT_FALSE(log.collided);
+  EXPECT_LT(std::abs(std::sin(log.samples.back().state.yaw_rad)), 0.02);
+  EXPECT_NEAR(log.samples.back().clearance_m, 1.0, 0.03);
 }
 
 }  // namespace
