@@ -9,6 +9,10 @@
 //   FrameAndFlow   steady state of a dataset: render frame k (image + depth) and
 //                  the true flow k-1 -> k from the two depth images
 // Counters: rays_per_s (pixels per second), ms_per_frame.
+//   AntiAliasing   not a speed test: for filter 0/1 (footprint mip-mapping off/on)
+//                  in a world, the endpoint error of DIS flow against the true
+//                  flow and the temporal shimmer (mean |grey change| where the
+//                  true flow is under 0.05 px) for a 512x256 equirect.
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
@@ -24,6 +28,8 @@
 #include "render/scene.h"
 #include "render/true_flow.h"
 #include "vision/camera_model.h"
+#include "vision/flow_estimator.h"
+#include "vision/flow_metrics.h"
 #include "worlds/world.h"
 
 namespace {
@@ -216,6 +222,61 @@ void BM_FrameAndFlow(benchmark::State& state) {
   Report(state, width);
 }
 
+const char* const kAaWorlds[] = {"corner_room", "long_wall", "plane"};
+
+void BM_AntiAliasing(benchmark::State& state) {
+  const std::string world_name = kAaWorlds[state.range(0)];
+  const bool filter = state.range(1) != 0;
+  const std::string method = state.range(2) ? "dis-medium" : "dis-fast";
+  const wallflow::worlds::World world = wallflow::worlds::MakeBuiltinWorld(world_name);
+  const Scene scene(world.meshes, world.materials);
+  wallflow::render::RenderOptions options;
+  options.filter_textures = filter;
+  const Renderer renderer(scene, Rig(512), options);
+  Eigen::Vector3d p = world.start.p_WB;
+  if (world_name == "plane") p.z() = 2.0;
+  const Eigen::Isometry3d X1 = BodyPose(p, world.start.yaw_rad);
+  // 1 m/s forward at 20 frames/s, turning at 0.3 rad/s.
+  const Eigen::Isometry3d X2 =
+      BodyPose(p + X1.linear() * Eigen::Vector3d(0.05, 0, 0), world.start.yaw_rad + 0.015);
+  const Eigen::Isometry3d X_tiny = BodyPose(p + X1.linear() * Eigen::Vector3d(0.001, 0, 0), world.start.yaw_rad);
+  double epe = 0, shimmer = 0;
+  std::size_t shimmer_n = 0, epe_n = 0;
+  for (auto _ : state) {
+    const auto f1 = renderer.Render(X1), f2 = renderer.Render(X2), ft = renderer.Render(X_tiny);
+    const auto truth = wallflow::render::ComputeTrueFlow(renderer.rays(), f1.depth_m, X1, X2, scene);
+    auto estimator = wallflow::vision::MakeFlowEstimator(method);
+    const auto est = estimator->Estimate(f1.grey, f2.grey);
+    cv::Mat mask;
+    cv::bitwise_and(truth.valid, f1.textured, mask);
+    // Leave out the rows near the poles, where equirect flow is huge and
+    // meaningless for the comparison.
+    mask.rowRange(0, 32).setTo(0);
+    mask.rowRange(224, 256).setTo(0);
+    const auto e = wallflow::vision::ComputeEndpointError(est.flow_px_per_frame, truth.flow_px_per_frame, mask);
+    epe = e.mean_px;
+    epe_n = e.count;
+    const auto tiny = wallflow::render::ComputeTrueFlow(renderer.rays(), f1.depth_m, X1, X_tiny, scene);
+    double sum = 0;
+    std::size_t n = 0;
+    for (int r = 0; r < 256; ++r) {
+      for (int c = 0; c < 512; ++c) {
+        if (!tiny.valid.at<std::uint8_t>(r, c) || !f1.textured.at<std::uint8_t>(r, c)) continue;
+        if (cv::norm(tiny.flow_px_per_frame.at<cv::Vec2f>(r, c)) > 0.05) continue;
+        sum += std::abs(int(f1.grey.at<std::uint8_t>(r, c)) - int(ft.grey.at<std::uint8_t>(r, c)));
+        ++n;
+      }
+    }
+    shimmer = n ? sum / n : 0;
+    shimmer_n = n;
+  }
+  state.SetLabel(world_name + (filter ? " filtered " : " unfiltered ") + method);
+  state.counters["epe_px"] = epe;
+  state.counters["epe_pixels"] = static_cast<double>(epe_n);
+  state.counters["shimmer_grey"] = shimmer;
+  state.counters["shimmer_pixels"] = static_cast<double>(shimmer_n);
+}
+
 void Args(benchmark::internal::Benchmark* b) {
   for (int threads : {1, 2}) {
     for (int width : {256, 512, 1024}) b->Args({width, threads});
@@ -229,6 +290,11 @@ BENCHMARK(BM_Render)->Apply(Args);
 BENCHMARK(BM_TrueFlowDepth)->Apply(Args);
 BENCHMARK(BM_TrueFlowRays)->Apply(Args);
 BENCHMARK(BM_FrameAndFlow)->Apply(Args);
+BENCHMARK(BM_AntiAliasing)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}})
+    ->ArgNames({"world", "filter", "medium"})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
