@@ -42,7 +42,7 @@ struct RenderedSensorParams {
   std::string camera = "cylinder:360x48:60";
   Eigen::Matrix3d R_BC = Eigen::Matrix3d::Identity();
   /// Flow method (vision::FlowMethodNames()) and its OpenCV threads.
-  std::string flow_method = "dis-ultrafast";
+  std::string flow_method = "dis-fast";  /// Default: docs/vision-accuracy.md, "Choosing".
   int flow_threads = 1;
   vision::CameraFlowParams camera_flow;
   vision::CircleResamplerParams circle{80, 0.0, 1, 1, 0.75, 0.5};

@@ -50,6 +50,8 @@ struct Case {
   const char* world;
   const char* camera;
   std::vector<const char*> methods;
+  double band_half_height_deg = 0.0;  ///< Circle band: rows over +-this, 0 = horizon only.
+  int band_rows = 1;
 };
 
 class VisionAccuracy : public ::testing::TestWithParam<Case> {};
@@ -71,6 +73,8 @@ TEST_P(VisionAccuracy, Table) {
     RenderedSensorParams p;
     p.camera = c.camera;
     p.flow_method = method;
+    p.circle.band_half_height_rad = c.band_half_height_deg * kPi / 180.0;
+    p.circle.band_rows = c.band_rows;
     RenderedSensor2D sensor(s.scene, p);
     double rms[2], valid[2], epe_mean = 0, epe_seam = 0, ms = 0;
     for (int k = 0; k < 2; ++k) {
@@ -96,8 +100,9 @@ TEST_P(VisionAccuracy, Table) {
         epe_seam = e_seam.count ? e_seam.mean_px : NAN;
       }
     }
-    std::printf("| %s | %s | %s | %.3f | %.3f | %.1f %% | %.1f %% | %.0f %% | %.1f |\n", c.world,
-                c.camera, method, epe_mean, epe_seam, 100 * rms[0], 100 * rms[1], 100 * valid[0], ms);
+    std::printf("| %s | %s%s | %s | %.3f | %.3f | %.1f %% | %.1f %% | %.0f %% | %.1f |\n", c.world,
+                c.camera, c.band_rows > 1 ? (" band +-" + std::to_string(int(c.band_half_height_deg)) + " deg x" + std::to_string(c.band_rows)).c_str() : "",
+                method, epe_mean, epe_seam, 100 * rms[0], 100 * rms[1], 100 * valid[0], ms);
     std::fflush(stdout);
     best = std::min(best, std::max(rms[0], rms[1]));
     EXPECT_LT(rms[0], 0.5) << method;
@@ -123,7 +128,9 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"corner_room", "equirect:1024x512", {"dis-ultrafast", "dis-fast", "dis-medium"}},
                       Case{"gaps", "equirect:512x256", kFast},
                       Case{"corridor", "cylinder:360x48:60", kFast},
-                      Case{"corner_room", "cylinder:360x48:60", kFast}));
+                      Case{"corner_room", "cylinder:360x48:60", kFast},
+                      Case{"corridor", "cylinder:360x48:60", kFast, 20.0, 5},
+                      Case{"corner_room", "cylinder:360x48:60", kFast, 20.0, 5}));
 
 }  // namespace
 }  // namespace wallflow::loop
