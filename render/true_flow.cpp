@@ -97,17 +97,21 @@ vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
   const double rel = options.occlusion_rel, abs_m = options.occlusion_abs_m;
   return FlowCore(rays, depth1_m, motion,
                   [&](const Eigen::Vector3d&, const Eigen::Vector3d& point_C2, const Eigen::Vector2d& uv2) {
-                    // The four pixel centres around uv2 (clamped at a border,
-                    // wrapped across a panorama's seam).
-                    const int c0 = static_cast<int>(std::floor(uv2.x() - 0.5));
-                    const int r0 = static_cast<int>(std::floor(uv2.y() - 0.5));
+                    // The four pixel centres around uv2 (wrapped across a
+                    // panorama's seam).
+                    // At a border the pair is shifted inwards (not clamped onto
+                    // one row or column) so that their spread sees the gradient.
+                    int c0 = static_cast<int>(std::floor(uv2.x() - 0.5));
+                    int r0 = static_cast<int>(std::floor(uv2.y() - 0.5));
+                    r0 = std::clamp(r0, 0, std::max(0, h - 2));
+                    if (!wraps) c0 = std::clamp(c0, 0, std::max(0, w - 2));
                     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
                     for (int dr = 0; dr < 2; ++dr) {
-                      const int rr = std::clamp(r0 + dr, 0, h - 1);
+                      const int rr = std::min(r0 + dr, h - 1);
                       const float* d2 = depth2_m.ptr<float>(rr);
                       for (int dc = 0; dc < 2; ++dc) {
                         int cc = c0 + dc;
-                        cc = wraps ? ((cc % w) + w) % w : std::clamp(cc, 0, w - 1);
+                        cc = wraps ? ((cc % w) + w) % w : std::min(cc, w - 1);
                         lo = std::min(lo, d2[cc]);
                         hi = std::max(hi, d2[cc]);
                       }
