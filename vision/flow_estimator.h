@@ -19,13 +19,14 @@ struct FlowEstimatorOptions {
   /// OpenCV worker threads used while estimating (cv::setNumThreads is set to
   /// this before each call and restored after). DIS splits its patch search
   /// into one stripe per thread, so its output depends on this number; every
-  /// method is deterministic for a fixed value. 1 is fastest for small
-  /// panoramas (docs/performance.md, "Vision").
+  /// method is deterministic for a fixed value. OpenCV's thread count is
+  /// process-global: do not run estimators with different values concurrently.
+  /// Default 1 (docs/performance.md, "Vision").
   int num_threads = 1;
 };
 
 /// A dense optic-flow method. Not thread-safe: one instance per thread.
-/// Move-only (it owns an OpenCV algorithm object whose buffers depend on the
+/// Not copyable (it owns an OpenCV algorithm object whose buffers depend on the
 /// image size; the instance is recreated when the size changes, a guard
 /// against OpenCV's DIS misbehaving when reused across sizes).
 class FlowEstimator {
