@@ -203,7 +203,7 @@ void AddRenderCommand(CLI::App& app) {
       "Cameras: equirect:WxH, cylinder:WxH:VFOV, fisheye:WxH:FOV:equidistant|equisolid|\n"
       "stereographic|orthographic, kb:CALIB.yaml (OpenCV fisheye), pinhole:WxH:HFOV (degrees).\n"
       "Example: wallflow render --world corner_room --camera equirect:512x256 \\\n"
-      "           --pose 0,0,1,0 --velocity 1 --dt 0.1 --out runs/r1");
+      "           --pose 6,1,1,180deg --velocity 1 --dt 0.05 --out runs/r1");
   sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
   sub->add_option("--world", a->world, "Built-in world name or a mesh/YAML scene file")
