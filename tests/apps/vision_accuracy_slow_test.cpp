@@ -52,7 +52,17 @@ struct Case {
   std::vector<const char*> methods;
   double band_half_height_deg = 0.0;  ///< Circle band: rows over +-this, 0 = horizon only.
   int band_rows = 1;
+  bool look_left = false;             ///< Camera axis along body +y (a fisheye facing the wall).
 };
+
+/// R_BC of a camera whose optical axis +x_C is body +y (left), level.
+Eigen::Matrix3d LookLeft() {
+  Eigen::Matrix3d R_BC;
+  R_BC.col(0) = Eigen::Vector3d(0, 1, 0);
+  R_BC.col(1) = Eigen::Vector3d(-1, 0, 0);
+  R_BC.col(2) = Eigen::Vector3d(0, 0, 1);
+  return R_BC;
+}
 
 class VisionAccuracy : public ::testing::TestWithParam<Case> {};
 
@@ -75,6 +85,7 @@ TEST_P(VisionAccuracy, Table) {
     p.flow_method = method;
     p.circle.band_half_height_rad = c.band_half_height_deg * kPi / 180.0;
     p.circle.band_rows = c.band_rows;
+    if (c.look_left) p.R_BC = LookLeft();
     RenderedSensor2D sensor(s.scene, p);
     double rms[2], valid[2], epe_mean = 0, epe_seam = 0, ms = 0;
     for (int k = 0; k < 2; ++k) {
@@ -101,7 +112,9 @@ TEST_P(VisionAccuracy, Table) {
       }
     }
     std::printf("| %s | %s%s | %s | %.3f | %.3f | %.1f %% | %.1f %% | %.0f %% | %.1f |\n", c.world,
-                c.camera, c.band_rows > 1 ? (" band +-" + std::to_string(int(c.band_half_height_deg)) + " deg x" + std::to_string(c.band_rows)).c_str() : "",
+                c.camera, c.band_rows > 1   ? (" band +-" + std::to_string(int(c.band_half_height_deg)) + " deg x" + std::to_string(c.band_rows)).c_str()
+                : c.look_left ? " facing left"
+                              : "",
                 method, epe_mean, epe_seam, 100 * rms[0], 100 * rms[1], 100 * valid[0], ms);
     std::fflush(stdout);
     best = std::min(best, std::max(rms[0], rms[1]));
@@ -130,7 +143,9 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"corridor", "cylinder:360x48:60", kFast},
                       Case{"corner_room", "cylinder:360x48:60", kFast},
                       Case{"corridor", "cylinder:360x48:60", kFast, 20.0, 5},
-                      Case{"corner_room", "cylinder:360x48:60", kFast, 20.0, 5}));
+                      Case{"corner_room", "cylinder:360x48:60", kFast, 20.0, 5},
+                      Case{"corridor", "fisheye:400x400:200:equidistant", kFast, 0.0, 1, true},
+                      Case{"corridor", "fisheye:400x400:180:equisolid", {"dis-fast", "dis-medium"}, 0.0, 1, true}));
 
 }  // namespace
 }  // namespace wallflow::loop
