@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cmd_sim3d.h"
 #include "apps/commands.h"
 #include "apps/loop/outputs.h"
 #include "apps/loop/parse.h"
@@ -103,7 +104,10 @@ void AddQCurveCommand(CLI::App& app) {
                   "Extra masks drawn on qcurve.png for comparison (repeatable)")
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
-  sub->callback([a] { Run(*a); });
+  const auto run_3d = AddQCurve3DOptions(sub);  // --controller 3d (apps/cmd_sim3d.h)
+  sub->callback([a, run_3d] {
+    if (!run_3d()) Run(*a);
+  });
 }
 
 }  // namespace wallflow::apps

@@ -12,7 +12,8 @@
 namespace wallflow::loop {
 
 ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
-                                   const ClosedLoop3DOptions& o) {
+                                   const ClosedLoop3DOptions& o,
+                                   const ClosedLoop3DObserver& observer) {
   if (!(o.dt_s > 0) || !std::isfinite(o.dt_s)) {
     throw std::invalid_argument(fmt::format("3D loop: dt must be > 0 s, got {}", o.dt_s));
   }
@@ -45,8 +46,9 @@ ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Ve
   ClosedLoop3DResult r;
   control::Vehicle3DState s = start;
   const auto steps = static_cast<long>(std::llround(o.duration_s / o.dt_s));
-  r.samples.reserve(static_cast<std::size_t>(steps) + 1);
+  if (o.record_samples) r.samples.reserve(static_cast<std::size_t>(steps) + 1);
   double sum = 0.0;
+  std::size_t n_samples = 0;
   r.min_clearance_m = std::numeric_limits<double>::infinity();
   for (long k = 0; k <= steps; ++k) {
     const Eigen::Matrix3d R_WB = control::Vehicle3D::Orientation_WB(s);
@@ -68,16 +70,19 @@ ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Ve
                                           (m - s.pitch_rad) / o.dt_s);
     }
     f.input = u;
+    if (!o.record_samples) r.samples.clear();
     r.samples.push_back(f);
     sum += f.clearance_m;
+    ++n_samples;
     r.min_clearance_m = std::min(r.min_clearance_m, f.clearance_m);
     if (f.clearance_m <= o.collision_radius_m) {
       ++r.collisions;
       if (o.stop_on_collision) break;
     }
+    if (observer && !observer(r.samples.back(), k)) break;
     if (k < steps) s = vehicle.Step(s, u, o.dt_s);
   }
-  r.mean_clearance_m = sum / static_cast<double>(r.samples.size());
+  r.mean_clearance_m = sum / static_cast<double>(n_samples);
   return r;
 }
 

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "control/terrain_follower.h"
@@ -33,7 +34,15 @@ struct ClosedLoop3DOptions {
   unsigned long long seed = 1;
   double collision_radius_m = 0.05;    ///< clearance at or below this is a collision, > 0
   bool stop_on_collision = true;
+  /// false: ClosedLoop3DResult::samples keeps only the latest sample (long runs that
+  /// stream every sample through the observer instead of holding them all).
+  bool record_samples = true;
 };
+
+struct ClosedLoop3DSample;
+/// Called with every sample as it is recorded (k = step index, 0 at t = 0); returning
+/// false ends the run after that sample (the `sim` command's Ctrl-C and progress bar).
+using ClosedLoop3DObserver = std::function<bool(const ClosedLoop3DSample&, long k)>;
 
 struct ClosedLoop3DSample {
   double t_s = 0;
@@ -54,6 +63,7 @@ struct ClosedLoop3DResult {
 /// noise is drawn from std::mt19937_64(seed): a run is a function of its inputs.
 /// Throws std::invalid_argument on bad options (naming the option).
 ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
-                                   const ClosedLoop3DOptions& options);
+                                   const ClosedLoop3DOptions& options,
+                                   const ClosedLoop3DObserver& observer = {});
 
 }  // namespace wallflow::loop
