@@ -61,7 +61,7 @@ cv::Mat DrawSideView(const std::vector<double>& s_m, const std::vector<double>& 
   const double tz = NiceStep((zmax - zmin) / 6.0);
   for (double z = std::ceil(zmin / tz) * tz; z <= zmax; z += tz) {
     cv::line(img, px(0, z), px(s1, z), kLightGrey, 1);
-    Text(img, fmt::format("{:g}", z), {8, px(0, z).y + 5}, 0.4);
+    Text(img, fmt::format("{:g}", std::abs(z) < 1e-9 * tz ? 0.0 : z), {8, px(0, z).y + 5}, 0.4);
   }
   const double ts = NiceStep(s1 / 8.0);
   for (double s = 0; s <= s1; s += ts) {
