@@ -3,6 +3,7 @@
 #include <memory>
 #include <string>
 
+#include "apps/cmd_sim3d.h"
 #include "apps/commands.h"
 #include "apps/loop/outputs.h"
 #include "apps/loop/parse.h"
@@ -138,7 +139,10 @@ void AddSimCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--no-progress", a->no_progress, "No progress bar even on a terminal");
   sub->add_flag("--no-map", a->no_map, "Skip map.png");
-  sub->callback([a] { Run(*a); });
+  const auto run_3d = AddSim3DOptions(sub);  // --controller 3d (apps/cmd_sim3d.h)
+  sub->callback([a, run_3d] {
+    if (!run_3d()) Run(*a);
+  });
 }
 
 }  // namespace wallflow::apps
