@@ -1,4 +1,4 @@
-// `wallflow sim`: the 2D closed loop on the ideal sensor.
+// `wallflow sim`: the 2D closed loop on the rendered or the ideal sensor.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -18,9 +18,11 @@ struct SimArgs {
   std::string config, world = "corner_room", start, height = "1", duration = "60s", seed = "1",
                       speed = "0.5", rate = "20", distance = "1", gain = "1", side = "auto",
                       bearings = "80", flow_noise, flow_noise_rel, radius = "0.2",
-                      sensor = "ideal", out, log_every = "1", steering_gain = "2",
-                      max_yaw_rate = "0";
-  bool no_distance_control = false, no_progress = false, no_map = false;
+                      sensor = "rendered", out, log_every = "1", steering_gain = "2",
+                      max_yaw_rate = "0", camera = "cylinder:360x48:60",
+                      flow = "dis-fast", flow_threads = "1", image_noise = "0",
+                      gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on";
+  bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
 std::string WorldList() {
@@ -65,24 +67,48 @@ void Run(const SimArgs& a) {
   c.steering_gain = loop::ParseFinite(a.steering_gain, "--steering-gain");
   c.max_yaw_rate_rad_per_s = loop::ParseFinite(a.max_yaw_rate, "--max-yaw-rate");
   c.sensor = a.sensor;
+  c.camera = a.camera;
+  c.flow_method = a.flow;
+  c.flow_threads = static_cast<int>(ParseCount(a.flow_threads, "--flow-threads", false));
+  c.image_noise_grey_levels = loop::ParseFinite(a.image_noise, "--image-noise");
+  c.gyro_noise_rad_per_s = loop::ParseFinite(a.gyro_noise, "--gyro-noise");
+  {
+    const auto b = loop::ParseList(a.gyro_bias, "--gyro-bias", 1, 3);
+    c.gyro_bias_rad_per_s = b.size() == 1 ? Eigen::Vector3d(0, 0, b[0])
+                                          : Eigen::Vector3d(b[0], b[1], b[2]);
+    if (b.size() == 2) throw std::invalid_argument("--gyro-bias: expected Z or X,Y,Z (rad/s), got '" + a.gyro_bias + "'");
+  }
+  if (a.missing_flow == "on") {
+    c.missing_flow = true;
+  } else if (a.missing_flow == "off") {
+    c.missing_flow = false;
+  } else {
+    throw std::invalid_argument("--missing-flow: expected on or off, got '" + a.missing_flow + "'");
+  }
 
   loop::SimRunOptions o;
   o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
   o.out_dir = a.out.empty() ? loop::DefaultOutDir("sim") : std::filesystem::path(a.out);
   o.progress = !a.no_progress && loop::ProgressBar::StderrIsTerminal();
   o.write_map = !a.no_map;
+  o.write_video = a.video;
   loop::InstallSigintHandler();
   o.should_stop = [] { return loop::SigintRequested(); };
 
   loop::ValidateSimConfig(c);
   const auto summary = loop::RunSim(c, o);
-  std::printf("%s: %lld steps, %.1f s simulated in %.2f s wall, %lld collisions, "
-              "min clearance %.3f m%s\n",
-              o.out_dir.string().c_str(), static_cast<long long>(summary["steps"].get<std::int64_t>()),
+  std::printf("%s sensor in %s: %lld steps, %.1f s simulated in %.2f s wall (%.0f steps/s), "
+              "%lld collisions, min clearance %.3f m, rms distance error %.3f m%s\n",
+              c.sensor.c_str(), summary["world"].get<std::string>().c_str(),
+              static_cast<long long>(summary["steps"].get<std::int64_t>()),
               summary["sim_time_s"].get<double>(), summary["wall_time_s"].get<double>(),
+              summary["steps_per_s"].get<double>(),
               static_cast<long long>(summary["collisions"].get<std::int64_t>()),
               summary["min_clearance_m"].get<double>(),
+              summary["rms_distance_error_m"].get<double>(),
               summary["interrupted"].get<bool>() ? " (interrupted)" : "");
+  std::printf("outputs in %s: trajectory.csv, summary.json%s%s\n", o.out_dir.string().c_str(),
+              o.write_map ? ", map.png, clearance.png" : "", o.write_video ? ", video.mp4" : "");
 }
 
 }  // namespace
@@ -92,9 +118,12 @@ void AddSimCommand(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "sim",
       "Fly the paper's 2D closed loop: a unicycle at constant speed, level at --height, steered\n"
-      "by the wide-field wall follower fed with exact translational optic flow at --bearings\n"
-      "equally spaced bearings (the ideal sensor), optionally with Gaussian noise.\n"
-      "Writes trajectory.csv, summary.json and map.png into --out.\n"
+      "by the wide-field wall follower. --sensor rendered (the default): each step renders the\n"
+      "--camera image, estimates optic flow (--flow) against the previous frame, derotates it\n"
+      "with a simulated gyro and resamples it onto --bearings directions; --sensor ideal: exact\n"
+      "translational flow at the bearings (the paper's simulator), optionally with noise.\n"
+      "With no arguments: 60 s with the rendered sensor in the built-in corner_room.\n"
+      "Writes trajectory.csv, summary.json, map.png (and video.mp4 with --video) into --out.\n"
       "A collision is counted when the vehicle's disc (--radius) touches a wall; the vehicle then\n"
       "bounces (heading mirrored about the wall normal, pushed out) and flies on.\n"
       "Ctrl-C stops cleanly: the outputs hold every completed step and \"interrupted\": true.\n"
@@ -132,8 +161,28 @@ void AddSimCommand(CLI::App& app) {
   sub->add_option("--steering-gain", a->steering_gain, "yaw rate = gain * q")->capture_default_str();
   sub->add_option("--max-yaw-rate", a->max_yaw_rate, "Yaw-rate limit (rad/s), 0 = none")
       ->capture_default_str();
-  sub->add_option("--sensor", a->sensor, "Flow sensor: ideal (rendered: a later release)")
+  sub->add_option("--sensor", a->sensor,
+                  "Flow sensor: rendered (camera + optic flow) or ideal (exact flow)")
       ->capture_default_str();
+  sub->add_option("--camera", a->camera, "Rendered sensor: camera spec (see `wallflow render`)")
+      ->capture_default_str();
+  sub->add_option("--flow", a->flow, "Rendered sensor: optic-flow method")->capture_default_str();
+  sub->add_option("--flow-threads", a->flow_threads, "Rendered sensor: OpenCV threads of the flow")
+      ->capture_default_str();
+  sub->add_option("--image-noise", a->image_noise,
+                  "Rendered sensor: Gaussian noise on each frame (8-bit grey levels)")
+      ->capture_default_str();
+  sub->add_option("--gyro-noise", a->gyro_noise,
+                  "Rendered sensor: gyro white noise per axis and reading (rad/s)")
+      ->capture_default_str();
+  sub->add_option("--gyro-bias", a->gyro_bias,
+                  "Rendered sensor: constant gyro bias, Z or X,Y,Z (rad/s, body frame)")
+      ->capture_default_str();
+  sub->add_option("--missing-flow", a->missing_flow,
+                  "on: mask samples without flow (Section 3 controller); off: feed them as zero flow")
+      ->capture_default_str();
+  sub->add_flag("--video", a->video,
+                "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
   sub->add_option("--log-every", a->log_every, "Write every n-th step to trajectory.csv")
       ->capture_default_str();

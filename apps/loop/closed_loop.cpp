@@ -1,6 +1,7 @@
 #include "apps/loop/closed_loop.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <fmt/format.h>
@@ -30,6 +31,97 @@ Eigen::Matrix3d YawRotation(double yaw_rad) {
   return R_WB;
 }
 
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+class IdealFlowSensor final : public FlowSensor2D {
+ public:
+  IdealFlowSensor(const render::Scene& scene, const SimConfig& c, StageTimes* times)
+      : sensor_(scene, IdealSensorParams{c.bearings, c.flow_noise_rad_per_s, c.flow_noise_rel}),
+        rng_(c.seed),
+        times_(times) {}
+
+  const control::CircleFlow& Measure(const Eigen::Matrix3d& R_WB, const Eigen::Vector3d& p_WB,
+                                     const Eigen::Vector3d& v_WB_B, const Eigen::Vector3d&,
+                                     double) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    m_ = sensor_.Measure(R_WB, p_WB, v_WB_B, rng_);
+    nearest_m_ = std::numeric_limits<double>::infinity();
+    for (float r : m_.ranges_m) nearest_m_ = std::min(nearest_m_, static_cast<double>(r));
+    times_->ideal_ms += MsSince(t0);
+    return m_.flow;
+  }
+  double nearest_seen_m() const override { return nearest_m_; }
+
+ private:
+  IdealSensor2D sensor_;
+  std::mt19937_64 rng_;
+  StageTimes* times_;
+  IdealMeasurement m_;
+  double nearest_m_ = std::numeric_limits<double>::infinity();
+};
+
+RenderedSensorParams MakeRenderedParams(const SimConfig& c) {
+  RenderedSensorParams p;
+  p.camera = c.camera;
+  p.flow_method = c.flow_method;
+  p.flow_threads = c.flow_threads;
+  p.circle.bearings = c.bearings;
+  p.image_noise_grey_levels = c.image_noise_grey_levels;
+  p.gyro_noise_rad_per_s = c.gyro_noise_rad_per_s;
+  p.gyro_bias_rad_per_s = c.gyro_bias_rad_per_s;
+  p.seed = c.seed;
+  return p;
+}
+
+class RenderedFlowSensor final : public FlowSensor2D {
+ public:
+  RenderedFlowSensor(const render::Scene& scene, const SimConfig& c, StageTimes* times)
+      : sensor_(scene, MakeRenderedParams(c)), times_(times), empty_(c.bearings) {
+    std::fill(empty_.valid.begin(), empty_.valid.end(), std::uint8_t{0});
+  }
+
+  /// Renders the frame the camera took one step before X_WB, flying straight
+  /// at v_WB_B, so that the first Measure has a previous frame.
+  void Prime(const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& v_WB_B, double dt_s) {
+    Eigen::Isometry3d X_prev = X_WB;
+    X_prev.translation() -= X_WB.linear() * v_WB_B * dt_s;
+    (void)sensor_.Step(X_prev, Eigen::Vector3d::Zero(), dt_s);
+  }
+
+  const control::CircleFlow& Measure(const Eigen::Matrix3d& R_WB, const Eigen::Vector3d& p_WB,
+                                     const Eigen::Vector3d&, const Eigen::Vector3d& w_WB_B,
+                                     double dt_s) override {
+    Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+    X_WB.linear() = R_WB;
+    X_WB.translation() = p_WB;
+    m_ = sensor_.Step(X_WB, w_WB_B, dt_s);
+    if (!m_) {
+      nearest_m_ = std::numeric_limits<double>::infinity();
+      return empty_;
+    }
+    times_->render_ms += m_->render_ms;
+    times_->flow_ms += m_->flow_ms;
+    times_->resample_ms += m_->resample_ms;
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(m_->frame1.depth_m, &lo, &hi);
+    nearest_m_ = std::isfinite(lo) ? lo : std::numeric_limits<double>::infinity();
+    return m_->flow;
+  }
+  double nearest_seen_m() const override { return nearest_m_; }
+
+  const RenderedSensor2D& sensor() const { return sensor_; }
+  const RenderedMeasurement* last() const { return m_ ? &*m_ : nullptr; }
+
+ private:
+  RenderedSensor2D sensor_;
+  StageTimes* times_;
+  control::CircleFlow empty_;
+  std::optional<RenderedMeasurement> m_;
+  double nearest_m_ = std::numeric_limits<double>::infinity();
+};
+
 }  // namespace
 
 std::string WallSideName(control::WallSide side) {
@@ -50,13 +142,24 @@ control::WallSide ParseWallSide(const std::string& text, const std::string& opti
 }
 
 void ValidateSimConfig(const SimConfig& c) {
-  if (c.sensor != "ideal") {
-    if (c.sensor == "rendered") {
-      throw std::invalid_argument(
-          "--sensor rendered: the rendered sensor is not available yet; use --sensor ideal");
-    }
-    throw std::invalid_argument(fmt::format("--sensor: expected ideal, got '{}'", c.sensor));
+  if (c.sensor != "ideal" && c.sensor != "rendered") {
+    throw std::invalid_argument(
+        fmt::format("--sensor: expected ideal or rendered, got '{}'", c.sensor));
   }
+  if (c.sensor == "rendered") {
+    if (c.flow_noise_rad_per_s > 0.0 || c.flow_noise_rel > 0.0) {
+      throw std::invalid_argument(
+          "--flow-noise/--flow-noise-rel: the ideal sensor's noise; the rendered sensor takes "
+          "--image-noise and --gyro-noise");
+    }
+    vision::CameraModel::Parse(c.camera);  // Throws naming the spec.
+  }
+  if (c.flow_threads < 1) {
+    throw std::invalid_argument(fmt::format("--flow-threads: must be >= 1, got {}", c.flow_threads));
+  }
+  RequireNonNegative(c.image_noise_grey_levels, "--image-noise");
+  RequireNonNegative(c.gyro_noise_rad_per_s, "--gyro-noise");
+  for (int i = 0; i < 3; ++i) RequireFinite(c.gyro_bias_rad_per_s[i], "--gyro-bias");
   if (c.start) {
     for (int i = 0; i < 3; ++i) RequireFinite((*c.start)[i], "--start");
   }
@@ -87,10 +190,17 @@ void ValidateSimConfig(const SimConfig& c) {
 struct ClosedLoop2D::Impl {
   Impl(const worlds::World& world, const SimConfig& c)
       : scene(world.meshes, world.materials),
-        sensor(scene, IdealSensorParams{c.bearings, c.flow_noise_rad_per_s, c.flow_noise_rel}),
         follower(MakeParams(c)),
         unicycle(c.speed_m_per_s),
-        rng(c.seed) {}
+        fed(c.bearings) {
+    if (c.sensor == "rendered") {
+      auto r = std::make_unique<RenderedFlowSensor>(scene, c, &times);
+      rendered = r.get();
+      sensor = std::move(r);
+    } else {
+      sensor = std::make_unique<IdealFlowSensor>(scene, c, &times);
+    }
+  }
 
   static control::WallFollower2DParams MakeParams(const SimConfig& c) {
     control::WallFollower2DParams p;
@@ -100,6 +210,7 @@ struct ClosedLoop2D::Impl {
     p.gain_k_s = c.gain_k_s;
     p.steering_gain = c.steering_gain;
     if (c.max_yaw_rate_rad_per_s > 0.0) p.max_yaw_rate_rad_per_s = c.max_yaw_rate_rad_per_s;
+    if (c.sensor == "rendered") p.antipode_policy = kRenderedSensorAntipodePolicy;
     return p;
   }
 
@@ -111,10 +222,13 @@ struct ClosedLoop2D::Impl {
   }
 
   render::Scene scene;
-  IdealSensor2D sensor;
+  StageTimes times;
+  std::unique_ptr<FlowSensor2D> sensor;
+  RenderedFlowSensor* rendered = nullptr;  ///< sensor, when it is the rendered one.
   control::WallFollower2D follower;
   control::Unicycle unicycle;
-  std::mt19937_64 rng;
+  control::CircleFlow fed;  ///< What the controller got (after the missing-flow policy).
+  double last_yaw_rate_rad_per_s = 0.0;
 };
 
 ClosedLoop2D::ClosedLoop2D(const worlds::World& world, const SimConfig& config)
@@ -138,12 +252,26 @@ ClosedLoop2D::ClosedLoop2D(const worlds::World& world, const SimConfig& config)
         start_.x(), start_.y(), start_.z(), config_.radius_m, config_.height_m,
         start_clearance_m_));
   }
+  if (impl_->rendered) {
+    impl_->rendered->Prime(render::BodyPose(Eigen::Vector3d(state_.p_W.x(), state_.p_W.y(),
+                                                            config_.height_m),
+                                            state_.yaw_rad),
+                           Eigen::Vector3d(config_.speed_m_per_s, 0.0, 0.0), dt_s_);
+  }
 }
 
 ClosedLoop2D::ClosedLoop2D(ClosedLoop2D&&) noexcept = default;
 ClosedLoop2D::~ClosedLoop2D() = default;
 
 const render::Scene& ClosedLoop2D::scene() const { return impl_->scene; }
+const control::CircleFlow& ClosedLoop2D::last_flow() const { return impl_->fed; }
+const RenderedMeasurement* ClosedLoop2D::last_rendered() const {
+  return impl_->rendered ? impl_->rendered->last() : nullptr;
+}
+const RenderedSensor2D* ClosedLoop2D::rendered_sensor() const {
+  return impl_->rendered ? &impl_->rendered->sensor() : nullptr;
+}
+const StageTimes& ClosedLoop2D::stage_times() const { return impl_->times; }
 
 std::int64_t ClosedLoop2D::steps_total() const {
   return static_cast<std::int64_t>(std::llround(config_.duration_s * config_.rate_hz));
@@ -153,20 +281,34 @@ StepRecord ClosedLoop2D::Step() {
   const double h = config_.height_m;
   const Eigen::Vector3d p_WB(state_.p_W.x(), state_.p_W.y(), h);
   const Eigen::Vector3d v_WB_B(config_.speed_m_per_s, 0.0, 0.0);
-  const IdealMeasurement m = impl_->sensor.Measure(YawRotation(state_.yaw_rad), p_WB, v_WB_B,
-                                                   impl_->rng);
+  const Eigen::Vector3d w_WB_B(0.0, 0.0, impl_->last_yaw_rate_rad_per_s);
+  const control::CircleFlow& measured =
+      impl_->sensor->Measure(YawRotation(state_.yaw_rad), p_WB, v_WB_B, w_WB_B, dt_s_);
   StepRecord rec;
-  rec.command = impl_->follower.Update(m.flow);
-  rec.valid_fraction = m.flow.valid_fraction();
+  rec.valid_fraction = measured.valid_fraction();
+  const auto t_control = std::chrono::steady_clock::now();
+  control::CircleFlow& fed = impl_->fed;
+  std::copy(measured.flow_rad_per_s.begin(), measured.flow_rad_per_s.end(),
+            fed.flow_rad_per_s.begin());
+  std::copy(measured.valid.begin(), measured.valid.end(), fed.valid.begin());
+  if (!config_.missing_flow) {
+    for (std::size_t i = 0; i < fed.size(); ++i) {
+      if (!fed.valid[i]) {
+        fed.valid[i] = 1;
+        fed.flow_rad_per_s[i] = 0.0;
+      }
+    }
+  }
+  rec.command = impl_->follower.Update(fed);
+  impl_->last_yaw_rate_rad_per_s = rec.command.yaw_rate_rad_per_s;
   state_ = impl_->unicycle.Step(state_, rec.command.yaw_rate_rad_per_s, dt_s_);
+  impl_->times.control_ms += MsSince(t_control);
   ++step_;
 
-  // The nearest ray hit is a surface point within min_range of the old position,
-  // so within min_range + v dt of the new one: an exact bound for the point
+  // The nearest surface point seen is within nearest_seen of the old position,
+  // so within nearest_seen + v dt of the new one: an exact bound for the point
   // query that keeps its search small (the result is the same distance).
-  float min_range_m = std::numeric_limits<float>::infinity();
-  for (float r : m.ranges_m) min_range_m = std::min(min_range_m, r);
-  const double bound_m = static_cast<double>(min_range_m) * (1.0 + 1e-5) +
+  const double bound_m = impl_->sensor->nearest_seen_m() * (1.0 + 1e-5) +
                          config_.speed_m_per_s * dt_s_ + 1e-3;
   rec.clearance_m = impl_->Clearance(state_.p_W, h, bound_m);
   rec.collision = !(rec.clearance_m >= config_.radius_m);

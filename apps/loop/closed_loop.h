@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "apps/loop/ideal_sensor.h"
+#include "apps/loop/rendered_sensor.h"
 #include "control/unicycle.h"
 #include "control/wall_follower_2d.h"
 #include "render/scene.h"
@@ -39,7 +40,19 @@ struct SimConfig {
   double radius_m = 0.2;                    ///< Vehicle disc radius for collisions.
   double steering_gain = 2.0;               ///< yaw rate = steering_gain * q (1/s; the paper: 1).
   double max_yaw_rate_rad_per_s = 0.0;      ///< 0: unlimited.
-  std::string sensor = "ideal";             ///< Only "ideal" so far.
+  std::string sensor = "ideal";             ///< "ideal" (exact flow) or "rendered" (camera + flow).
+  /// Missing-flow handling. true: samples without measured flow (textureless
+  /// surfaces, invalid estimates) are masked and the controller uses the
+  /// Section 3 form; false: they are fed to the controller as measured zeros
+  /// (what a controller unaware of the mask would do).
+  bool missing_flow = true;
+  // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
+  std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
+  std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().
+  int flow_threads = 1;                       ///< OpenCV threads of the flow estimator (>= 1).
+  double image_noise_grey_levels = 0.0;       ///< Gaussian noise on each frame, 8-bit levels.
+  double gyro_noise_rad_per_s = 0.0;          ///< Gyro white noise per axis and reading.
+  Eigen::Vector3d gyro_bias_rad_per_s{0, 0, 0};  ///< Constant gyro bias (body frame).
 };
 
 /// Throws std::invalid_argument naming the option for any value out of range
@@ -57,6 +70,32 @@ struct StepRecord {
   double clearance_m = 0.0;       ///< Clearance at t_s before any bounce.
   bool collision = false;         ///< The disc touched a wall during this step.
   double valid_fraction = 1.0;    ///< Of the measurement the command came from.
+};
+
+/// The flow sensor of a 2D loop: the ideal one (exact translational flow at
+/// the current pose) or the rendered one (one frame per step; the flow of a
+/// step is that between the previous frame and the current one, derotated with
+/// the simulated gyro's reading of the previous step's yaw rate). The first
+/// step of a rendered run has no previous frame: the loop primes the camera
+/// with a frame rendered one step back along the start heading.
+class FlowSensor2D {
+ public:
+  virtual ~FlowSensor2D() = default;
+  /// The circle flow at the body pose (R_WB, p_WB) reached after a step of dt_s
+  /// flown with body velocity v_WB_B and body rate w_WB_B. The reference stays
+  /// valid until the next call.
+  virtual const control::CircleFlow& Measure(const Eigen::Matrix3d& R_WB,
+                                             const Eigen::Vector3d& p_WB,
+                                             const Eigen::Vector3d& v_WB_B,
+                                             const Eigen::Vector3d& w_WB_B, double dt_s) = 0;
+  /// A bound (m) on the distance to the nearest surface seen by the last
+  /// measurement (its minimum range; +inf if it saw none).
+  virtual double nearest_seen_m() const = 0;
+};
+
+/// Wall-clock time per stage of the loop, summed over the steps (ms).
+struct StageTimes {
+  double render_ms = 0, flow_ms = 0, resample_ms = 0, control_ms = 0, ideal_ms = 0;
 };
 
 /// The loop, as a library. Collision policy: a step ending with clearance <
@@ -85,6 +124,15 @@ class ClosedLoop2D {
   std::int64_t contact_steps() const { return contact_steps_; }
   Eigen::Vector3d start_pose() const { return start_; }  ///< (x, y, yaw).
   double start_clearance_m() const { return start_clearance_m_; }
+  /// The last measurement fed to the controller (after the missing-flow policy).
+  const control::CircleFlow& last_flow() const;
+  /// The rendered sensor's last measurement (frames, pixel flow, gyro); null
+  /// for the ideal sensor or before the first step.
+  const RenderedMeasurement* last_rendered() const;
+  /// The rendered sensor (null for the ideal one).
+  const RenderedSensor2D* rendered_sensor() const;
+  /// Time spent per stage so far.
+  const StageTimes& stage_times() const;
 
  private:
   struct Impl;

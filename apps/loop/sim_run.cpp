@@ -5,12 +5,16 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <limits>
+#include <optional>
+#include <random>
 #include <stdexcept>
 
 #include "apps/loop/outputs.h"
 #include "apps/loop/plots.h"
 #include "apps/loop/progress.h"
+#include "apps/loop/sim_video.h"
 #include "render/mesh.h"
+#include "vision/flow_colour.h"
 
 namespace wallflow::loop {
 namespace fs = std::filesystem;
@@ -40,6 +44,16 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
   j["steering_gain"] = c.steering_gain;
   j["max_yaw_rate_rad_per_s"] = c.max_yaw_rate_rad_per_s;
   j["sensor"] = c.sensor;
+  j["missing_flow"] = c.missing_flow;
+  if (c.sensor == "rendered") {
+    j["camera"] = c.camera;
+    j["flow_method"] = c.flow_method;
+    j["flow_threads"] = c.flow_threads;
+    j["image_noise_grey_levels"] = c.image_noise_grey_levels;
+    j["gyro_noise_rad_per_s"] = c.gyro_noise_rad_per_s;
+    j["gyro_bias_rad_per_s"] = {c.gyro_bias_rad_per_s.x(), c.gyro_bias_rad_per_s.y(),
+                                c.gyro_bias_rad_per_s.z()};
+  }
   return j;
 }
 
@@ -54,6 +68,27 @@ std::string TrajectoryRow(const StepRecord& r) {
                      c.yaw_rate_rad_per_s, c.mu_per_s, c.theta_ref_rad, c.cost, r.clearance_m,
                      r.collision ? 1 : 0, r.valid_fraction,
                      c.side == control::WallSide::kRight ? "right" : "left");
+}
+
+WallGeometry NearestWall(const render::Scene& scene, const Eigen::Vector2d& p_W, double height_m,
+                         double yaw_rad, double clearance_m) {
+  WallGeometry g;
+  // Central differences of the distance field at 1 mm; the bounded queries
+  // (clearance + 2 h) return the same distances as unbounded ones.
+  constexpr double kH_m = 1e-3;
+  const double bound = clearance_m + 2 * kH_m + 1e-6;
+  auto c = [&](const Eigen::Vector2d& p) {
+    return scene.Clearance(Eigen::Vector3d(p.x(), p.y(), height_m), bound);
+  };
+  const Eigen::Vector2d ex(kH_m, 0), ey(0, kH_m);
+  const Eigen::Vector2d grad((c(p_W + ex) - c(p_W - ex)) / (2 * kH_m),
+                             (c(p_W + ey) - c(p_W - ey)) / (2 * kH_m));
+  if (!std::isfinite(clearance_m) || !grad.allFinite() || !(grad.norm() > 0.5)) return g;
+  g.valid = true;
+  g.away_W = grad.normalized();
+  const Eigen::Vector2d heading(std::cos(yaw_rad), std::sin(yaw_rad));
+  g.heading_error_rad = std::asin(std::clamp(heading.dot(g.away_W), -1.0, 1.0));
+  return g;
 }
 
 nlohmann::ordered_json RunSim(const SimConfig& config, const SimRunOptions& options) {
@@ -97,6 +132,32 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
   double min_clear = loop.start_clearance_m();
   double sum_clear = 0.0, sum_valid = 0.0, sum_usable = 0.0;
   std::int64_t no_flow_steps = 0;
+  double sum_dist_err2 = 0.0, sum_heading_err2 = 0.0, sum_abs_heading_err = 0.0;
+  std::int64_t heading_samples = 0;
+  std::optional<SimVideo> video;
+  std::int64_t video_stride = 1;
+  std::unique_ptr<IdealSensor2D> video_ideal;
+  std::vector<Eigen::Vector2d> video_path;
+  std::vector<render::Segment2> walls;
+  std::vector<bool> textureless;
+  if (options.write_map || options.write_video) {
+    walls = render::SliceAtHeight(loop.scene().meshes(), config.height_m);
+    textureless.assign(walls.size(), false);
+    for (std::size_t i = 0; i < walls.size(); ++i) {
+      if (walls[i].mesh >= 0) {
+        textureless[i] = loop.scene().material_of(static_cast<unsigned>(walls[i].mesh)).textureless;
+      }
+    }
+  }
+  if (options.write_video) {
+    video_stride = std::max<std::int64_t>(
+        1, (total + options.max_video_frames - 1) / std::max<std::int64_t>(1, options.max_video_frames));
+    video.emplace(out.Path("video.mp4"), walls, textureless,
+                  config.rate_hz / static_cast<double>(video_stride));
+    video_ideal = std::make_unique<IdealSensor2D>(loop.scene(), IdealSensorParams{config.bearings, 0.0, 0.0});
+    video_path.push_back(s.head<2>());
+  }
+  double logging_ms = 0.0;
   bool interrupted = false;
   ProgressBar bar("sim", options.progress);
   StepRecord last;
@@ -111,8 +172,42 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
       interrupted = true;
       break;
     }
+    const Eigen::Vector3d p_before = last.p_WB;
+    const double yaw_before = last.yaw_rad;
     last = loop.Step();
     min_clear = std::min(min_clear, last.clearance_m);
+    const auto t_log = std::chrono::steady_clock::now();
+    const double dist_err = last.clearance_m - config.distance_m;
+    sum_dist_err2 += dist_err * dist_err;
+    const WallGeometry wall =
+        NearestWall(loop.scene(), last.p_WB.head<2>(), config.height_m, last.yaw_rad, last.clearance_m);
+    if (wall.valid) {
+      sum_heading_err2 += wall.heading_error_rad * wall.heading_error_rad;
+      sum_abs_heading_err += std::abs(wall.heading_error_rad);
+      ++heading_samples;
+    }
+    if (video && last.step % video_stride == 0) {
+      video_path.push_back(last.p_WB.head<2>());
+      std::mt19937_64 no_noise(0);
+      // The rendered measurement is of the motion into the pose before the
+      // step; the ideal sensor is evaluated there, with the same velocity.
+      const Eigen::Vector3d p_meas = loop.last_rendered() ? p_before : last.p_WB;
+      const double yaw_meas = loop.last_rendered() ? yaw_before : last.yaw_rad;
+      const Eigen::Matrix3d R_WB = render::BodyPose(p_meas, yaw_meas).linear();
+      const IdealMeasurement truth = video_ideal->Measure(
+          R_WB, p_meas, Eigen::Vector3d(config.speed_m_per_s, 0, 0), no_noise);
+      cv::Mat pano, colour;
+      if (const RenderedMeasurement* r = loop.last_rendered()) {
+        pano = r->frame1.bgr;
+        colour = vision::FlowToColour(r->pixel_flow.flow_px_per_frame, r->pixel_flow.valid);
+      }
+      video->Add(pano, colour, loop.last_flow(), truth.flow, last.p_WB.head<2>(), last.yaw_rad,
+                 video_path,
+                 fmt::format("{} {} sensor  t = {:.1f} s  clearance {:.2f} m  q {:+.3f}  "
+                             "collisions {}",
+                             world.name, config.sensor, last.t_s, last.clearance_m,
+                             last.command.q, loop.collisions()));
+    }
     sum_clear += last.clearance_m;
     sum_valid += last.valid_fraction;
     sum_usable += last.command.usable_fraction;
@@ -137,6 +232,7 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
       path.t_s.push_back(last.t_s);
       path.clearance_m.push_back(last.clearance_m);
     }
+    logging_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_log).count();
     if (options.progress && (k & 255) == 0) {
       bar.Update(static_cast<double>(k + 1) / static_cast<double>(total),
                  fmt::format("{:.0f} of {:.0f} s simulated, {} collisions", last.t_s,
@@ -144,6 +240,7 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
     }
   }
   bar.Finish();
+  if (video) video->Close();
   traj << buffer;
   traj.flush();
   if (!traj) throw std::runtime_error(fmt::format("{}: write failed", traj_tmp.string()));
@@ -170,6 +267,14 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
   j["sim_time_s"] = static_cast<double>(steps) * loop.dt_s();
   j["min_clearance_m"] = min_clear;
   j["mean_clearance_m"] = steps > 0 ? sum_clear / static_cast<double>(steps) : min_clear;
+  j["rms_distance_error_m"] = steps > 0 ? std::sqrt(sum_dist_err2 / static_cast<double>(steps)) : 0.0;
+  j["rms_heading_error_rad"] =
+      heading_samples > 0 ? std::sqrt(sum_heading_err2 / static_cast<double>(heading_samples)) : 0.0;
+  j["mean_abs_heading_error_rad"] =
+      heading_samples > 0 ? sum_abs_heading_err / static_cast<double>(heading_samples) : 0.0;
+  j["heading_error_definition"] =
+      "asin(heading . n), n the unit gradient of the clearance field (away from the nearest "
+      "surface): the heading's angle to the nearest wall's direction, positive away from it";
   j["world"] = world.name;
   j["sensor"] = config.sensor;
   j["seed"] = config.seed;
@@ -186,17 +291,21 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
       "bounce: heading mirrored about the wall normal, pushed out to the radius, run continues";
   j["collision_events"] = events;
   j["log_every"] = options.log_every;
+  {
+    const StageTimes& st = loop.stage_times();
+    nlohmann::ordered_json t;
+    t["render_ms"] = st.render_ms;
+    t["flow_ms"] = st.flow_ms;
+    t["derotate_resample_ms"] = st.resample_ms;
+    t["ideal_sensor_ms"] = st.ideal_ms;
+    t["control_ms"] = st.control_ms;
+    t["metrics_logging_video_ms"] = logging_ms;
+    j["stage_times"] = t;
+  }
+  if (video) j["video_frames"] = video->frames();
   j["config"] = SimConfigJson(config);
 
   if (options.write_map) {
-    const std::vector<render::Segment2> walls =
-        render::SliceAtHeight(loop.scene().meshes(), config.height_m);
-    std::vector<bool> textureless(walls.size(), false);
-    for (std::size_t i = 0; i < walls.size(); ++i) {
-      if (walls[i].mesh >= 0) {
-        textureless[i] = loop.scene().material_of(static_cast<unsigned>(walls[i].mesh)).textureless;
-      }
-    }
     const std::string title = fmt::format(
         "{}: {:.0f} s, {} collisions, min clearance {:.2f} m{}", world.name,
         static_cast<double>(steps) * loop.dt_s(), loop.collisions(), min_clear,

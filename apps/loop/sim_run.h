@@ -18,9 +18,24 @@ struct SimRunOptions {
   bool progress = false;             ///< Draw a progress bar on stderr.
   std::int64_t log_every = 1;        ///< Write every n-th step to trajectory.csv (>= 1).
   bool write_map = true;
+  /// video.mp4 (apps/loop/sim_video.h): one frame per step, or every n-th step
+  /// so that the video holds at most max_video_frames frames.
+  bool write_video = false;
+  std::int64_t max_video_frames = 2400;
   /// Polled every step; true stops the run cleanly ("interrupted": true).
   std::function<bool()> should_stop;
 };
+
+/// The nearest wall seen from a point: its direction and the heading's angle to it.
+struct WallGeometry {
+  bool valid = false;              ///< false: no surface in range, or no horizontal gradient.
+  Eigen::Vector2d away_W{0, 0};    ///< Unit gradient of the clearance field (away from the wall).
+  double heading_error_rad = 0.0;  ///< asin(heading . away_W), in [-pi/2, pi/2].
+};
+
+/// From the scene's distance field at height_m (central differences at 1 mm).
+WallGeometry NearestWall(const render::Scene& scene, const Eigen::Vector2d& p_W, double height_m,
+                         double yaw_rad, double clearance_m);
 
 /// The configuration as JSON (SI units, the names of the options).
 nlohmann::ordered_json SimConfigJson(const SimConfig& config);

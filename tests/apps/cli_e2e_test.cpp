@@ -80,7 +80,7 @@ std::size_t CountLines(const std::string& s) {
 }
 
 TEST_F(Cli, SimWritesParsableOutputs) {
-  const Result r = Run("sim --duration 30s --seed 3 --flow-noise-rel 0.1 --out " + Out("sim"));
+  const Result r = Run("sim --sensor ideal --duration 30s --seed 3 --flow-noise-rel 0.1 --out " + Out("sim"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto summary = nlohmann::json::parse(Slurp(dir_ / "sim" / "summary.json"));
   EXPECT_EQ(summary["steps"].get<int>(), 600);  // 30 s at the default 20 Hz.
@@ -98,7 +98,7 @@ TEST_F(Cli, SimWritesParsableOutputs) {
   EXPECT_EQ(CountLines(traj), 601u);
   EXPECT_TRUE(fs::file_size(dir_ / "sim" / "map.png") > 1000);
   // Same config and seed: the same bytes.
-  ASSERT_EQ(Run("sim --duration 30s --seed 3 --flow-noise-rel 0.1 --out " + Out("sim2")).exit_code, 0);
+  ASSERT_EQ(Run("sim --sensor ideal --duration 30s --seed 3 --flow-noise-rel 0.1 --out " + Out("sim2")).exit_code, 0);
   EXPECT_EQ(traj, Slurp(dir_ / "sim2" / "trajectory.csv"));
 }
 
@@ -156,7 +156,7 @@ TEST_F(Cli, BadInputIsOneLineNamingTheCulprit) {
   ExpectFailure("sim --radius -1", {"--radius"});
   ExpectFailure("sim --start 6,0.1,0", {"--start", "overlaps a wall"});
   ExpectFailure("sim --start 1,2", {"--start"});
-  ExpectFailure("sim --sensor rendered", {"rendered"});
+  ExpectFailure("sim --sensor sonar", {"--sensor", "sonar"});
   ExpectFailure("sim --bearings 42", {"--bearings"});
   ExpectFailure("sim speeed=2", {"speeed"});
   ExpectFailure("qcurve --theta-r north", {"--theta-r", "north"});

@@ -131,7 +131,7 @@ TEST(ClosedLoop, BadConfigValuesNameTheOption) {
   EXPECT_THAT(message([](SimConfig& c) { c.rate_hz = INFINITY; }), HasSubstr("--rate"));
   EXPECT_THAT(message([](SimConfig& c) { c.duration_s = -5; }), HasSubstr("--duration"));
   EXPECT_THAT(message([](SimConfig& c) { c.bearings = 42; }), HasSubstr("--bearings"));
-  EXPECT_THAT(message([](SimConfig& c) { c.sensor = "rendered"; }), HasSubstr("rendered"));
+  EXPECT_THAT(message([](SimConfig& c) { c.sensor = "sonar"; }), HasSubstr("--sensor"));
   EXPECT_THAT(message([](SimConfig& c) { c.radius_m = 0; }), HasSubstr("--radius"));
 }
 

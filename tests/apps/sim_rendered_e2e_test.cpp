@@ -1,0 +1,106 @@
+// `wallflow sim` on the rendered sensor end to end: the no-argument default is
+// the rendered corner room; SIGINT during a rendered run leaves valid outputs.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <csignal>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+
+namespace {
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::size_t CountLines(const std::string& s) {
+  return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
+}
+
+class SimRendered : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("wallflow_sim_rendered_e2e_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(SimRendered, ShortDefaultRunIsTheRenderedCornerRoomWithVideo) {
+  const fs::path out = dir_ / "run";
+  const std::string cmd = std::string("'") + WALLFLOW_EXE + "' sim --duration 5s --video --out '" +
+                          out.string() + "' > '" + (dir_ / "stdout").string() + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << Slurp(dir_ / "stdout");
+  const auto s = nlohmann::json::parse(Slurp(out / "summary.json"));
+  EXPECT_EQ(s["sensor"], "rendered");
+  EXPECT_EQ(s["world"], "corner_room");
+  EXPECT_EQ(s["steps"], 100);
+  EXPECT_EQ(s["interrupted"], false);
+  EXPECT_EQ(s["video_frames"], 100);
+  EXPECT_EQ(CountLines(Slurp(out / "trajectory.csv")), 101u);
+  // An MPEG-4 file: the 'ftyp' box at byte 4.
+  const std::string video = Slurp(out / "video.mp4");
+  ASSERT_GT(video.size(), 1000u);
+  EXPECT_EQ(video.substr(4, 4), "ftyp");
+  EXPECT_TRUE(fs::exists(out / "map.png"));
+}
+
+TEST_F(SimRendered, SigintDuringARenderedRunLeavesValidOutputs) {
+  const fs::path out = dir_ / "int";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, 1);
+    ::dup2(devnull, 2);
+    ::execl(WALLFLOW_EXE, WALLFLOW_EXE, "sim", "--sensor", "rendered", "--world", "gaps",
+            "--duration", "1h", "--out", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  bool started = false;
+  while (!started && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      if (e.path().filename().string().rfind(".int.partial", 0) == 0) started = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(started);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const auto s = nlohmann::json::parse(Slurp(out / "summary.json"));
+  EXPECT_EQ(s["interrupted"], true);
+  EXPECT_EQ(s["sensor"], "rendered");
+  const std::int64_t steps = s["steps"].get<std::int64_t>();
+  EXPECT_GT(steps, 0);
+  EXPECT_LT(steps, 72000);
+  const std::string traj = Slurp(out / "trajectory.csv");
+  EXPECT_EQ(CountLines(traj), static_cast<std::size_t>(steps) + 1);
+  EXPECT_EQ(traj.back(), '\n');
+  EXPECT_TRUE(fs::exists(out / "map.png"));
+  // Nothing half-written left behind: no staging folder or partial file.
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+  }
+}
+
+}  // namespace
