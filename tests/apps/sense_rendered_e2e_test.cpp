@@ -159,8 +159,8 @@ TEST_F(SenseRendered, MatchesTheIdealSensorInTheCorridor) {
     EXPECT_EQ(s["compared_bearings"].get<int>(), n);
     EXPECT_NEAR(s["valid_fraction"].get<double>(), ValidFraction(m), 1e-12);
     EXPECT_EQ(s["flow_method"], "dis-medium");
-    // The wall 1 m away on the left at 1 m/s: mu near 1 1/s (the ideal sensor's
-    // mu, within the circle RMS bound).
+    // mu is a fit to the circle flow: it follows the ideal sensor's mu to within
+    // twice the circle RMS bound (a loose bound; measured within 15 %).
     const auto si = nlohmann::json::parse(Slurp(dir_ / ("i" + yaw) / "summary.json"));
     EXPECT_NEAR(s["mu"].get<double>(), si["mu"].get<double>(),
                 kRmsFractionBound * si["mu"].get<double>() * 2);
