@@ -13,19 +13,26 @@
 //                  in a world, the endpoint error of DIS flow against the true
 //                  flow and the temporal shimmer (mean |grey change| where the
 //                  true flow is under 0.05 px) for a 512x256 equirect.
+// render_bench --export_obj=DIR writes the scene for bench/cycles/ and exits.
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <string>
 #include <vector>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "render/renderer.h"
 #include "render/scene.h"
+#include "render/texture.h"
 #include "render/true_flow.h"
 #include "vision/camera_model.h"
 #include "vision/flow_estimator.h"
@@ -296,6 +303,69 @@ BENCHMARK(BM_AntiAliasing)
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 
+/// --export_obj=DIR (for bench/cycles/): writes DIR/corner_room.obj + .mtl (the
+/// world's meshes, texture coordinates in tile units), DIR/tile_<m>.png (each
+/// procedural material's baked tile, level 0, 8-bit grey) and DIR/pose.txt
+/// (start position x y z in metres, yaw in rad), then exits.
+int ExportObj(const std::string& dir) {
+  const auto& world = World().world;
+  std::ofstream mtl(dir + "/corner_room.mtl");
+  for (std::size_t m = 0; m < world.materials.size(); ++m) {
+    const auto& mat = world.materials[m];
+    mtl << "newmtl m" << m << "\nKd " << mat.albedo_rgb.x() << ' ' << mat.albedo_rgb.y() << ' '
+        << mat.albedo_rgb.z() << "\n";
+    if (!mat.textureless && mat.procedural.enabled) {
+      const wallflow::render::ProceduralTile tile(mat.procedural);
+      const int n = wallflow::render::ProceduralTile::kResolution;
+      cv::Mat img(n, n, CV_8UC1);
+      for (int r = 0; r < n; ++r) {
+        for (int c = 0; c < n; ++c) {
+          const float v = tile.texture().SampleLevel((c + 0.5f) / n, 1.0f - (r + 0.5f) / n, 0).x();
+          img.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
+        }
+      }
+      const std::string png = "tile_" + std::to_string(m) + ".png";
+      cv::imwrite(dir + "/" + png, img);
+      mtl << "map_Kd " << png << "\n# period_m " << tile.period_m() << "\n";
+    }
+  }
+  std::ofstream obj(dir + "/corner_room.obj");
+  obj << "mtllib corner_room.mtl\n";
+  std::size_t base = 1;
+  for (const auto& mesh : world.meshes) {
+    const auto& mat = world.materials.at(mesh.material);
+    const bool proc = !mat.textureless && mat.procedural.enabled;
+    const double period = proc ? wallflow::render::ProceduralTile(mat.procedural).period_m() : 1.0;
+    obj << "o " << mesh.name << "\nusemtl m" << mesh.material << "\n";
+    for (const auto& p : mesh.positions_W) obj << "v " << p.x() << ' ' << p.y() << ' ' << p.z() << "\n";
+    const bool uv = mesh.uvs.size() == mesh.positions_W.size();
+    if (uv) for (const auto& t : mesh.uvs) obj << "vt " << t.x() / period << ' ' << t.y() / period << "\n";
+    for (const auto& t : mesh.triangles) {
+      obj << 'f';
+      for (int k = 0; k < 3; ++k) {
+        obj << ' ' << base + t[k];
+        if (uv) obj << '/' << base + t[k];
+      }
+      obj << "\n";
+    }
+    base += mesh.positions_W.size();
+  }
+  std::ofstream pose(dir + "/pose.txt");
+  pose << world.start.p_WB.x() << ' ' << world.start.p_WB.y() << ' ' << world.start.p_WB.z() << ' '
+       << world.start.yaw_rad << "\n";
+  return obj && mtl && pose ? 0 : 1;
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.rfind("--export_obj=", 0) == 0) return ExportObj(arg.substr(13));
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
