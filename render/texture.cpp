@@ -221,7 +221,38 @@ inline float FastLog2(float x) {
 }
 }  // namespace
 
+namespace {
+/// SampleLevel's one-channel arithmetic, inlined (same operations, same bits).
+inline float GreyBilinear(const std::vector<float>& texels, int width, int height, float s, float t) {
+  int x0, x1, y0, y1;
+  float ax, ay;
+  WrapPair(s, width, &x0, &x1, &ax);
+  WrapPair(1.0f - t, height, &y0, &y1, &ay);
+  const float* r0 = &texels[static_cast<std::size_t>(y0) * width];
+  const float* r1 = &texels[static_cast<std::size_t>(y1) * width];
+  const float top = r0[x0] + ax * (r0[x1] - r0[x0]);
+  const float bottom = r1[x0] + ax * (r1[x1] - r1[x0]);
+  return top + ay * (bottom - top);
+}
+}  // namespace
+
 Eigen::Vector3f MipTexture::Sample(float s, float t, float footprint_texels) const {
+  if (channels_ == 1) {
+    // The procedural tiles' path: one fused function, no Vector3f arithmetic.
+    const Level& first = levels_.front();
+    if (!(footprint_texels > 1.0f)) {
+      return Eigen::Vector3f::Constant(GreyBilinear(first.bgr, first.width, first.height, s, t));
+    }
+    const float lod = std::min(FastLog2(footprint_texels), static_cast<float>(num_levels() - 1));
+    const int l0 = static_cast<int>(lod);
+    const float frac = lod - l0;
+    const Level& la = levels_[l0];
+    const float a = GreyBilinear(la.bgr, la.width, la.height, s, t);
+    if (frac <= 0.0f || l0 + 1 >= num_levels()) return Eigen::Vector3f::Constant(a);
+    const Level& lb = levels_[l0 + 1];
+    const float b = GreyBilinear(lb.bgr, lb.width, lb.height, s, t);
+    return Eigen::Vector3f::Constant(a + frac * (b - a));
+  }
   if (!(footprint_texels > 1.0f)) return SampleLevel(s, t, 0);
   const float lod = std::min(FastLog2(footprint_texels), static_cast<float>(num_levels() - 1));
   const int l0 = static_cast<int>(lod);

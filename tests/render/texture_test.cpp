@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 #include <opencv2/core.hpp>
 
 namespace wallflow::render {
@@ -114,6 +115,26 @@ TEST(ProceduralTexture, RejectsNonPositiveFeatureSize) {
   ProceduralTexture p;
   p.feature_size_m = 0.0;
   EXPECT_THROW(ProceduralTile{p}, std::invalid_argument);
+}
+
+// The one-channel fast path of Sample must give the bits of the generic
+// three-channel path on the same image replicated in B, G and R.
+TEST(MipTexture, GreyFastPathMatchesThreeChannelPath) {
+  cv::Mat grey(37, 53, CV_32FC1);
+  for (int r = 0; r < grey.rows; ++r) {
+    for (int c = 0; c < grey.cols; ++c) grey.at<float>(r, c) = static_cast<float>((r * 31 + c * 17) % 97) / 96.0f;
+  }
+  cv::Mat bgr;
+  cv::merge(std::vector<cv::Mat>{grey, grey, grey}, bgr);
+  const MipTexture one = MipTexture::FromFloat(grey), three = MipTexture::FromFloat(bgr);
+  for (float footprint : {0.0f, 0.7f, 1.0f, 1.3f, 2.0f, 3.0f, 5.5f, 17.0f, 1e6f}) {
+    for (int k = 0; k < 50; ++k) {
+      const float s = -1.3f + 0.137f * k, t = 2.1f - 0.093f * k;
+      const Eigen::Vector3f a = one.Sample(s, t, footprint), b = three.Sample(s, t, footprint);
+      EXPECT_EQ(a[0], b[0]) << "footprint " << footprint << " s " << s << " t " << t;
+      EXPECT_EQ(a[2], b[2]);
+    }
+  }
 }
 
 }  // namespace
