@@ -36,23 +36,23 @@ cp "$R/fig4_a/qcurve.png" "$IMG/fig4_qcurve_mask_a.png"
 
 # Fig 5: no distance regulation in the corner room (10 simulated minutes).
 rm -rf "$R/fig5"
-run sim --world corner_room --no-distance-control --duration 10min --out "$R/fig5" --no-progress
+run sim --sensor ideal --world corner_room --no-distance-control --duration 10min --out "$R/fig5" --no-progress
 cp "$R/fig5/map.png" "$IMG/fig5_map.png"
 cp "$R/fig5/clearance.png" "$IMG/fig5_clearance.png"
 # The same with regulation, 10 minutes, for the side-by-side.
 rm -rf "$R/fig5_reg"
-run sim --world corner_room --duration 10min --out "$R/fig5_reg" --no-progress
+run sim --sensor ideal --world corner_room --duration 10min --out "$R/fig5_reg" --no-progress
 cp "$R/fig5_reg/map.png" "$IMG/fig5_map_regulated.png"
 
 # Fig 6: one simulated hour with distance regulation.
 rm -rf "$R/fig6"
-run sim --world corner_room --duration 1h --out "$R/fig6" --no-progress --log-every 20
+run sim --sensor ideal --world corner_room --duration 1h --out "$R/fig6" --no-progress --log-every 20
 cp "$R/fig6/map.png" "$IMG/fig6_map.png"
 cp "$R/fig6/clearance.png" "$IMG/fig6_clearance.png"
 
 # Fig 7: twelve simulated hours with Gaussian flow noise of 11.6 % of the mean |flow|.
 rm -rf "$R/fig7"
-run sim --world corner_room --duration 12h --flow-noise-rel 0.116 --out "$R/fig7" \
+run sim --sensor ideal --world corner_room --duration 12h --flow-noise-rel 0.116 --out "$R/fig7" \
   --no-progress --log-every 200
 cp "$R/fig7/map.png" "$IMG/fig7_map.png"
 cp "$R/fig7/clearance.png" "$IMG/fig7_clearance.png"

@@ -15,7 +15,7 @@ echo "seed,sim_time_s,collisions,contact_steps,min_clearance_m,mean_clearance_m,
 for seed in $(seq 1 "$SEEDS"); do
   out="$R/fig7_seed$seed"
   rm -rf "$out"
-  nice -n 15 "$W" sim --world corner_room --duration "$DUR" --flow-noise-rel 0.116 --seed "$seed" \
+  nice -n 15 "$W" sim --sensor ideal --world corner_room --duration "$DUR" --flow-noise-rel 0.116 --seed "$seed" \
     --out "$out" --no-progress --no-map --log-every 1200 > /dev/null
   python3 -c '
 import json, sys
