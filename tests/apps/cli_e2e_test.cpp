@@ -4,6 +4,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/apps/cli_harness.h"
+
 #include <chrono>
 #include <csignal>
 #include <cmath>
@@ -21,63 +23,10 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
+using wallflow::testing::CountLines;
+using wallflow::testing::Slurp;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-class Cli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("wallflow_cli_e2e_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  Result Run(const std::string& args) {
-    const std::string cmd = std::string("'") + WALLFLOW_EXE + "' " + args + " > '" +
-                            (dir_ / "stdout").string() + "' 2> '" + (dir_ / "stderr").string() +
-                            "' < /dev/null";
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(dir_ / "stdout"),
-            Slurp(dir_ / "stderr")};
-  }
-  std::string Out(const std::string& name) const { return (dir_ / name).string(); }
-  std::string Write(const std::string& name, const std::string& text) {
-    std::ofstream(dir_ / name) << text;
-    return (dir_ / name).string();
-  }
-  /// Expect a failure: non-zero exit, exactly one line on stderr containing
-  /// every culprit string, and no output folder.
-  void ExpectFailure(const std::string& args, const std::vector<std::string>& culprits) {
-    const fs::path out = dir_ / "out_bad";
-    const Result r = Run(args + " --out '" + out.string() + "'");
-    EXPECT_NE(r.exit_code, 0) << args;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;
-    for (const auto& c : culprits) EXPECT_THAT(r.err, HasSubstr(c)) << args;
-    EXPECT_FALSE(fs::exists(out)) << args;
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      EXPECT_EQ(e.path().filename().string().find(".out_bad"), std::string::npos)
-          << "staging folder left: " << e.path();
-    }
-  }
-
-  fs::path dir_;
-};
-
-std::size_t CountLines(const std::string& s) {
-  return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
-}
+class Cli : public wallflow::testing::CliTest {};
 
 TEST_F(Cli, SimWritesParsableOutputs) {
   const Result r = Run("sim --sensor ideal --duration 30s --seed 3 --flow-noise-rel 0.1 --out " + Out("sim"));
@@ -167,32 +116,11 @@ TEST_F(Cli, BadInputIsOneLineNamingTheCulprit) {
 
 TEST_F(Cli, SigintStopsCleanlyWithValidOutputs) {
   const fs::path out = dir_ / "int";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::dup2(devnull, 2);
-    ::execl(WALLFLOW_EXE, WALLFLOW_EXE, "sim", "--duration", "12h", "--out", out.c_str(),
-            static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  // Wait until the run is under way (its staging folder exists), then interrupt.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  bool started = false;
-  while (!started && std::chrono::steady_clock::now() < deadline) {
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      if (e.path().filename().string().rfind(".int.partial", 0) == 0) started = true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  ::kill(pid, SIGINT);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(started);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  // Interrupted once the run is under way (its staging folder exists).
+  const auto run = RunAndInterrupt({"sim", "--duration", "12h"}, "int", 300);
+  ASSERT_TRUE(run.started);
+  ASSERT_TRUE(run.exited);
+  EXPECT_EQ(run.exit_code, 0);
   const auto s = nlohmann::json::parse(Slurp(out / "summary.json"));
   EXPECT_EQ(s["interrupted"], true);
   const std::int64_t steps = s["steps"].get<std::int64_t>();

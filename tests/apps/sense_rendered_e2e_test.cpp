@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "render/image_io.h"
+#include "tests/apps/cli_harness.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "vision/camera_model.h"
@@ -30,17 +31,7 @@ namespace vision = wallflow::vision;
 namespace worlds = wallflow::worlds;
 using ::testing::HasSubstr;
 
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
+using wallflow::testing::Slurp;
 
 struct Circle {
   std::vector<double> alpha, flow;
@@ -73,27 +64,8 @@ double ValidFraction(const Circle& c) {
   return n / static_cast<double>(c.valid.size());
 }
 
-class SenseRendered : public ::testing::Test {
+class SenseRendered : public wallflow::testing::CliTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("wallflow_sense_rendered_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  Result Run(const std::string& args) {
-    const std::string cmd = std::string("'") + WALLFLOW_EXE + "' " + args + " > '" +
-                            (dir_ / "stdout").string() + "' 2> '" + (dir_ / "stderr").string() +
-                            "' < /dev/null";
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(dir_ / "stdout"),
-            Slurp(dir_ / "stderr")};
-  }
-  std::string Out(const std::string& name) const { return (dir_ / name).string(); }
-
   /// Renders the corridor at its start pose and after a pure yaw of yaw_rad,
   /// through camera, into two grey PNGs; returns their paths.
   std::pair<std::string, std::string> RenderYawPair(const std::string& camera, double yaw_rad) {
@@ -112,7 +84,6 @@ class SenseRendered : public ::testing::Test {
     return {a, b};
   }
 
-  fs::path dir_;
 };
 
 // Corridor start pose (1 m from the left wall), 1 m/s, the rendered sensor's

@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "tests/apps/cli_harness.h"
+
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -22,57 +24,10 @@
 namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using wallflow::testing::CountLines;
+using wallflow::testing::Slurp;
 
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-std::string Slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-std::size_t CountLines(const std::string& s) {
-  return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
-}
-
-class Cli3D : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("wallflow_sim3d_e2e_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  Result Run(const std::string& args) {
-    const std::string cmd = std::string("'") + WALLFLOW_EXE + "' " + args + " > '" +
-                            (dir_ / "stdout").string() + "' 2> '" + (dir_ / "stderr").string() +
-                            "' < /dev/null";
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(dir_ / "stdout"),
-            Slurp(dir_ / "stderr")};
-  }
-  std::string Out(const std::string& name) const { return (dir_ / name).string(); }
-  void ExpectFailure(const std::string& args, const std::vector<std::string>& culprits) {
-    const fs::path out = dir_ / "out_bad";
-    const Result r = Run(args + " --out '" + out.string() + "'");
-    EXPECT_NE(r.exit_code, 0) << args;
-    EXPECT_EQ(CountLines(r.err), 1u) << args << "\n" << r.err;
-    for (const auto& c : culprits) EXPECT_THAT(r.err, HasSubstr(c)) << args;
-    EXPECT_FALSE(fs::exists(out)) << args;
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      EXPECT_EQ(e.path().filename().string().find(".out_bad"), std::string::npos)
-          << "staging folder left: " << e.path();
-    }
-  }
-  fs::path dir_;
-};
+class Cli3D : public wallflow::testing::CliTest {};
 
 /// Checks summary.json's keys and trajectory.csv's shape; returns the summary.
 nlohmann::json CheckSimOutputs(const fs::path& out) {
@@ -154,31 +109,11 @@ TEST_F(Cli3D, BadInputIsOneLineNamingTheCulprit) {
 
 TEST_F(Cli3D, SigintStopsCleanlyWithValidOutputs) {
   const fs::path out = dir_ / "int";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::dup2(devnull, 2);
-    ::execl(WALLFLOW_EXE, WALLFLOW_EXE, "sim", "--controller", "3d", "--world", "plane",
-            "--duration", "12h", "--out", out.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  bool started = false;
-  while (!started && std::chrono::steady_clock::now() < deadline) {
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      if (e.path().filename().string().rfind(".int.partial", 0) == 0) started = true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  ::kill(pid, SIGINT);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(started);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const auto run = RunAndInterrupt(
+      {"sim", "--controller", "3d", "--world", "plane", "--duration", "12h"}, "int", 300);
+  ASSERT_TRUE(run.started);
+  ASSERT_TRUE(run.exited);
+  EXPECT_EQ(run.exit_code, 0);
   const auto s = nlohmann::json::parse(Slurp(out / "summary.json"));
   EXPECT_EQ(s["interrupted"], true);
   const std::int64_t steps = s["steps"].get<std::int64_t>();

@@ -2,6 +2,8 @@
 // the rendered corner room; SIGINT during a rendered run leaves valid outputs.
 #include <gtest/gtest.h>
 
+#include "tests/apps/cli_harness.h"
+
 #include <chrono>
 #include <csignal>
 #include <fcntl.h>
@@ -16,30 +18,10 @@
 
 namespace {
 namespace fs = std::filesystem;
+using wallflow::testing::CountLines;
+using wallflow::testing::Slurp;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-std::size_t CountLines(const std::string& s) {
-  return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
-}
-
-class SimRendered : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("wallflow_sim_rendered_e2e_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+class SimRendered : public wallflow::testing::CliTest {};
 
 TEST_F(SimRendered, ShortDefaultRunIsTheRenderedCornerRoomWithVideo) {
   const fs::path out = dir_ / "run";
@@ -62,31 +44,11 @@ TEST_F(SimRendered, ShortDefaultRunIsTheRenderedCornerRoomWithVideo) {
 
 TEST_F(SimRendered, SigintDuringARenderedRunLeavesValidOutputs) {
   const fs::path out = dir_ / "int";
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::dup2(devnull, 2);
-    ::execl(WALLFLOW_EXE, WALLFLOW_EXE, "sim", "--sensor", "rendered", "--world", "gaps",
-            "--duration", "1h", "--out", out.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  bool started = false;
-  while (!started && std::chrono::steady_clock::now() < deadline) {
-    for (const auto& e : fs::directory_iterator(dir_)) {
-      if (e.path().filename().string().rfind(".int.partial", 0) == 0) started = true;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  ::kill(pid, SIGINT);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(started);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const auto run = RunAndInterrupt(
+      {"sim", "--sensor", "rendered", "--world", "gaps", "--duration", "1h"}, "int", 500);
+  ASSERT_TRUE(run.started);
+  ASSERT_TRUE(run.exited);
+  EXPECT_EQ(run.exit_code, 0);
   const auto s = nlohmann::json::parse(Slurp(out / "summary.json"));
   EXPECT_EQ(s["interrupted"], true);
   EXPECT_EQ(s["sensor"], "rendered");
