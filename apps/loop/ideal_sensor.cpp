@@ -11,19 +11,22 @@
 
 namespace wallflow::loop {
 
-IdealSensor2D::IdealSensor2D(const render::Scene& scene, const IdealSensorParams& params)
-    : scene_(&scene), params_(params), grid_(params.bearings) {
-  if (!(params.noise_sigma_rad_per_s >= 0.0) || !std::isfinite(params.noise_sigma_rad_per_s)) {
-    throw std::invalid_argument(fmt::format("--flow-noise must be finite and >= 0, got {}",
-                                            params.noise_sigma_rad_per_s));
-  }
-  if (!(params.noise_rel >= 0.0) || !std::isfinite(params.noise_rel)) {
+void ValidateFlowNoise(double sigma_rad_per_s, double rel) {
+  if (!(sigma_rad_per_s >= 0.0) || !std::isfinite(sigma_rad_per_s)) {
     throw std::invalid_argument(
-        fmt::format("--flow-noise-rel must be finite and >= 0, got {}", params.noise_rel));
+        fmt::format("--flow-noise must be finite and >= 0, got {}", sigma_rad_per_s));
   }
-  if (params.noise_sigma_rad_per_s > 0.0 && params.noise_rel > 0.0) {
+  if (!(rel >= 0.0) || !std::isfinite(rel)) {
+    throw std::invalid_argument(fmt::format("--flow-noise-rel must be finite and >= 0, got {}", rel));
+  }
+  if (sigma_rad_per_s > 0.0 && rel > 0.0) {
     throw std::invalid_argument("--flow-noise and --flow-noise-rel exclude each other");
   }
+}
+
+IdealSensor2D::IdealSensor2D(const render::Scene& scene, const IdealSensorParams& params)
+    : scene_(&scene), params_(params), grid_(params.bearings) {
+  ValidateFlowNoise(params.noise_sigma_rad_per_s, params.noise_rel);
   rays_B_.reserve(grid_.size());
   for (std::size_t i = 0; i < grid_.size(); ++i) {
     rays_B_.push_back(RayFromAzimuthElevation(grid_.alpha_rad(i), 0.0));

@@ -14,6 +14,11 @@
 
 namespace wallflow::loop {
 
+/// Checks the flow-noise options shared by the ideal circle and sphere sensors:
+/// sigma (rad/s) and rel (fraction of the mean |flow|) finite, >= 0, not both set.
+/// Throws std::invalid_argument naming the option.
+void ValidateFlowNoise(double sigma_rad_per_s, double rel);
+
 struct IdealSensorParams {
   std::size_t bearings = 80;            ///< N, a positive multiple of 4.
   double noise_sigma_rad_per_s = 0.0;   ///< Absolute Gaussian noise (>= 0).

@@ -1,5 +1,7 @@
 #include "apps/loop/ideal_sphere_sensor.h"
 
+#include "apps/loop/ideal_sensor.h"
+
 #include <Eigen/LU>
 #include <cmath>
 #include <fmt/format.h>
@@ -20,17 +22,7 @@ constexpr double kRotationTolerance = 1e-9;
 IdealSphereSensor::IdealSphereSensor(const render::Scene& scene,
                                      const IdealSphereSensorParams& params)
     : scene_(&scene), params_(params), grid_(params.n_azimuth, params.n_elevation) {
-  if (!(params.noise_sigma_rad_per_s >= 0.0) || !std::isfinite(params.noise_sigma_rad_per_s)) {
-    throw std::invalid_argument(fmt::format("--flow-noise must be finite and >= 0, got {}",
-                                            params.noise_sigma_rad_per_s));
-  }
-  if (!(params.noise_rel >= 0.0) || !std::isfinite(params.noise_rel)) {
-    throw std::invalid_argument(
-        fmt::format("--flow-noise-rel must be finite and >= 0, got {}", params.noise_rel));
-  }
-  if (params.noise_sigma_rad_per_s > 0.0 && params.noise_rel > 0.0) {
-    throw std::invalid_argument("--flow-noise and --flow-noise-rel exclude each other");
-  }
+  ValidateFlowNoise(params.noise_sigma_rad_per_s, params.noise_rel);
   const Eigen::Matrix3d& R = params.R_BS;
   if (!R.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > kRotationTolerance ||
       std::abs(R.determinant() - 1.0) > kRotationTolerance) {
