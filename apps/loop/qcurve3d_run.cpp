@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "apps/loop/plots.h"
+#include "apps/loop/qcurve_run.h"
 #include "control/frames.h"
 #include "control/single_plane.h"
 #include "control/sphere_flow.h"
@@ -85,17 +86,7 @@ void WriteQCurve3DOutputs(const QCurve3DConfig& c, const QCurve3DResult& r, cons
   j["sphere_grid"] = {c.n_azimuth, c.n_elevation};
   j["points"] = c.points;
   j["slope_at_theta_r"] = r.slope_at_theta_r;
-  nlohmann::ordered_json eq = nlohmann::ordered_json::array();
-  for (const auto& e : r.equilibria) {
-    eq.push_back({{"theta_rad", e.theta_rad}, {"slope", e.slope}, {"stable", e.stable}});
-  }
-  j["equilibria"] = eq;
-  if (r.basin) {
-    j["basin"] = {{"lower_rad", r.basin->lower_rad}, {"upper_rad", r.basin->upper_rad}};
-  } else {
-    j["basin"] = nullptr;
-    j["basin_note"] = r.basin_note;
-  }
+  AddEquilibriaJson(r.equilibria, r.basin, r.basin_note, j);
   WriteFileAtomic(out.Path("summary.json"), j.dump(2) + "\n");
 }
 

@@ -9,6 +9,22 @@
 #include "control/frames.h"
 
 namespace wallflow::loop {
+
+void AddEquilibriaJson(const std::vector<control::Equilibrium>& equilibria,
+                       const std::optional<control::Basin>& basin, const std::string& basin_note,
+                       nlohmann::ordered_json& j) {
+  nlohmann::ordered_json eq = nlohmann::ordered_json::array();
+  for (const auto& e : equilibria) {
+    eq.push_back({{"theta_rad", e.theta_rad}, {"slope", e.slope}, {"stable", e.stable}});
+  }
+  j["equilibria"] = eq;
+  if (basin) {
+    j["basin"] = {{"lower_rad", basin->lower_rad}, {"upper_rad", basin->upper_rad}};
+  } else {
+    j["basin"] = nullptr;
+    j["basin_note"] = basin_note;
+  }
+}
 namespace {
 
 double Slope(const std::function<double(double)>& q, double theta) {
@@ -104,17 +120,7 @@ void WriteQCurveOutputs(const QCurveConfig& c, const QCurveResult& r, const Outp
   j["mask"] = c.mask_text;
   j["usable_fraction"] = r.usable_fraction;
   j["slope_at_theta_r"] = r.slope_at_theta_r;
-  nlohmann::ordered_json eq = nlohmann::ordered_json::array();
-  for (const auto& e : r.equilibria) {
-    eq.push_back({{"theta_rad", e.theta_rad}, {"slope", e.slope}, {"stable", e.stable}});
-  }
-  j["equilibria"] = eq;
-  if (r.basin) {
-    j["basin"] = {{"lower_rad", r.basin->lower_rad}, {"upper_rad", r.basin->upper_rad}};
-  } else {
-    j["basin"] = nullptr;
-    j["basin_note"] = r.basin_note;
-  }
+  AddEquilibriaJson(r.equilibria, r.basin, r.basin_note, j);
   nlohmann::ordered_json ov = nlohmann::ordered_json::array();
   for (const auto& o : r.overlays) {
     ov.push_back({{"mask", o.label}, {"slope_at_theta_r", o.slope_at_theta_r}});

@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "apps/loop/outputs.h"
 #include "control/qcurve.h"
 
@@ -49,6 +51,12 @@ control::DerivativeForm ParseDerivativeForm(const std::string& text, const std::
 
 /// Throws std::invalid_argument for a bad bearing count or point count.
 QCurveResult ComputeQCurve(const QCurveConfig& config);
+
+/// Writes "equilibria" (theta_rad, slope, stable) and "basin" (lower_rad, upper_rad,
+/// or null with "basin_note") into a summary, for the 2D and 3D q curves alike.
+void AddEquilibriaJson(const std::vector<control::Equilibrium>& equilibria,
+                       const std::optional<control::Basin>& basin, const std::string& basin_note,
+                       nlohmann::ordered_json& j);
 
 /// qcurve.csv (theta_rad,q), qcurve.png, summary.json into `out`.
 void WriteQCurveOutputs(const QCurveConfig& config, const QCurveResult& result,
