@@ -4,11 +4,16 @@
 //                  and the same scene flags as render::Scene, no shading, no output
 //   Depth          Renderer::RenderDepth (Scene::IntersectMany + depth image)
 //   Render         Renderer::Render: image (BGR + grey) + depth + textured mask
+//   RenderInto     the same into one RenderedFrame reused across calls (no allocation)
 //   TrueFlowDepth  true flow with occlusion judged on frame 2's depth
 //   TrueFlowRays   true flow with occlusion by casting segments
 //   FrameAndFlow   steady state of a dataset: render frame k (image + depth) and
 //                  the true flow k-1 -> k from the two depth images
-// Counters: rays_per_s (pixels per second), ms_per_frame.
+//   FrameAndFlowInto  the same into a reused frame and flow (a dataset loop's or a
+//                  sensor's steady state)
+// Counters: rays_per_s (pixels per second), ms_per_frame (both of real time).
+// CPU time is the whole process's (MeasureProcessCPUTime), so the 2-thread rows
+// count both threads.
 //   AntiAliasing   not a speed test: for filter 0/1 (footprint mip-mapping off/on)
 //                  in a world, the endpoint error of DIS flow against the true
 //                  flow and the temporal shimmer (mean |grey change| where the
@@ -182,6 +187,19 @@ void BM_Render(benchmark::State& state) {
   Report(state, width);
 }
 
+void BM_RenderInto(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  const Renderer renderer(*World().scene, Rig(width));
+  const Eigen::Isometry3d X = StartPose();
+  wallflow::render::RenderedFrame frame;
+  for (auto _ : state) {
+    renderer.Render(X, frame);
+    benchmark::DoNotOptimize(frame.bgr.data);
+  }
+  Report(state, width);
+}
+
 Eigen::Isometry3d NextPose() {
   // 1 m/s forward for 1/30 s, turning at 0.5 rad/s.
   const auto& s = World().world.start;
@@ -225,6 +243,22 @@ void BM_FrameAndFlow(benchmark::State& state) {
     const auto frame = renderer.Render(X2);
     benchmark::DoNotOptimize(
         wallflow::render::ComputeTrueFlow(renderer.rays(), d1, X1, X2, frame.depth_m).flow_px_per_frame.data);
+  }
+  Report(state, width);
+}
+
+void BM_FrameAndFlowInto(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  const Renderer renderer(*World().scene, Rig(width));
+  const Eigen::Isometry3d X1 = StartPose(), X2 = NextPose();
+  const cv::Mat d1 = renderer.RenderDepth(X1);
+  wallflow::render::RenderedFrame frame;
+  wallflow::vision::PixelFlow flow;
+  for (auto _ : state) {
+    renderer.Render(X2, frame);
+    wallflow::render::ComputeTrueFlow(renderer.rays(), d1, X1, X2, frame.depth_m, flow);
+    benchmark::DoNotOptimize(flow.flow_px_per_frame.data);
   }
   Report(state, width);
 }
@@ -288,15 +322,17 @@ void Args(benchmark::internal::Benchmark* b) {
   for (int threads : {1, 2}) {
     for (int width : {256, 512, 1024}) b->Args({width, threads});
   }
-  b->ArgNames({"width", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+  b->ArgNames({"width", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 }
 
 BENCHMARK(BM_RawEmbree)->Apply(Args);
 BENCHMARK(BM_Depth)->Apply(Args);
 BENCHMARK(BM_Render)->Apply(Args);
+BENCHMARK(BM_RenderInto)->Apply(Args);
 BENCHMARK(BM_TrueFlowDepth)->Apply(Args);
 BENCHMARK(BM_TrueFlowRays)->Apply(Args);
 BENCHMARK(BM_FrameAndFlow)->Apply(Args);
+BENCHMARK(BM_FrameAndFlowInto)->Apply(Args);
 BENCHMARK(BM_AntiAliasing)
     ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}})
     ->ArgNames({"world", "filter", "medium"})

@@ -70,28 +70,54 @@ RayTable::RayTable(const vision::CameraRig& rig) : rig_(rig) {
       tile_begin_.push_back(static_cast<int>(tile_pixels_.size()));
     }
   }
+  packed_begin_.assign(1, 0);
+  for (int t = 0; t < num_tiles(); ++t) {
+    const int count = tile_begin_[t + 1] - tile_begin_[t];
+    packed_begin_.push_back(packed_begin_.back() + (count + 15) / 16 * 16);
+  }
+  const std::size_t m = static_cast<std::size_t>(packed_begin_.back());
+  packed_x_.resize(m);
+  packed_y_.resize(m);
+  packed_z_.resize(m);
+  packed_angle_.resize(m);
+  for (int t = 0; t < num_tiles(); ++t) {
+    const auto pixels = tile_pixels(t);
+    for (int k = packed_begin_[t]; k < packed_begin_[t + 1]; ++k) {
+      const int local = std::min(k - packed_begin_[t], static_cast<int>(pixels.size()) - 1);
+      const int i = pixels.empty() ? 0 : pixels[local];
+      packed_x_[k] = rays_C_[i].x();
+      packed_y_[k] = rays_C_[i].y();
+      packed_z_[k] = rays_C_[i].z();
+      packed_angle_[k] = pixel_angle_rad_[i];
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!has_ray_[i]) no_ray_pixels_.push_back(static_cast<int>(i));
+  }
 }
 
-/// What the renderer keeps per scene: decoded textures and per-triangle scales.
+/// What the renderer keeps per scene: decoded textures and, per triangle, what
+/// shading needs (unit normal, Lambert factor, texture coordinates, footprint
+/// scale), so that a hit costs table look-ups rather than geometry.
 struct Renderer::Shading {
-  enum class Kind { kFlat, kImage, kProcedural };
-  struct MaterialShading {
-    Kind kind = Kind::kFlat;
-    Eigen::Vector3f albedo_bgr{0.7f, 0.7f, 0.7f};
-    bool textured = false;
-    const MipTexture* image = nullptr;
-    float image_size_texels = 1.0f;  ///< sqrt(W H): texels per unit of uv.
-    const ProceduralTile* tile = nullptr;
+  struct TriangleShading {
+    /// Texture coordinates at vertex 0 and their change along the edges to
+    /// vertices 1 and 2 (Embree's barycentrics u, v): tile units for a
+    /// procedural material, image (s, t) for an image texture.
+    float s0 = 0.0f, t0 = 0.0f, ds1 = 0.0f, dt1 = 0.0f, ds2 = 0.0f, dt2 = 0.0f;
+    float n_x = 0.0f, n_y = 0.0f, n_z = 1.0f;  ///< Unit geometric normal, world frame.
+    float lambert = 1.0f;       ///< ambient + (1 - ambient) |n . l| (the light is fixed).
+    float texels_per_m = 0.0f;  ///< Level-0 texels per metre on the surface.
   };
   struct MeshShading {
-    const MaterialShading* material = nullptr;
-    bool has_uvs = false;
-    /// Per triangle: uv units per metre on the surface (sqrt of the area ratio).
-    std::vector<float> uv_per_m;
+    const MipTexture* grey = nullptr;   ///< Procedural tile (one channel), or null.
+    const MipTexture* image = nullptr;  ///< Image texture, or null.
+    bool textured = false;              ///< The material is not textureless.
+    Eigen::Vector3f albedo_bgr{0.7f, 0.7f, 0.7f};
+    std::vector<TriangleShading> triangles;
   };
   std::vector<std::unique_ptr<MipTexture>> images;
   std::vector<std::unique_ptr<ProceduralTile>> tiles;
-  std::vector<MaterialShading> materials;
   std::vector<MeshShading> meshes;
 };
 
@@ -103,13 +129,15 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
   Shading& sh = *shading_;
   std::map<const cv::Mat*, const MipTexture*> image_of;
   std::map<std::pair<double, std::uint32_t>, const ProceduralTile*> tile_of;
+  // Per material: the texture (if any) and the scale from surface units to texels.
+  struct MaterialTexture {
+    const MipTexture* image = nullptr;
+    const ProceduralTile* tile = nullptr;
+  };
   const auto& materials = scene.materials();
-  sh.materials.resize(materials.size());
+  std::vector<MaterialTexture> texture_of(materials.size());
   for (std::size_t m = 0; m < materials.size(); ++m) {
     const Material& mat = materials[m];
-    Shading::MaterialShading& ms = sh.materials[m];
-    ms.albedo_bgr = {mat.albedo_rgb.z(), mat.albedo_rgb.y(), mat.albedo_rgb.x()};
-    ms.textured = !mat.textureless;
     if (mat.textureless) continue;
     if (mat.texture && !mat.texture->empty()) {
       auto it = image_of.find(mat.texture.get());
@@ -117,10 +145,7 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
         sh.images.push_back(std::make_unique<MipTexture>(*mat.texture));
         it = image_of.emplace(mat.texture.get(), sh.images.back().get()).first;
       }
-      ms.kind = Shading::Kind::kImage;
-      ms.image = it->second;
-      ms.image_size_texels =
-          std::sqrt(static_cast<float>(ms.image->width()) * static_cast<float>(ms.image->height()));
+      texture_of[m].image = it->second;
     } else if (mat.procedural.enabled) {
       const auto key = std::make_pair(mat.procedural.feature_size_m, mat.procedural.seed);
       auto it = tile_of.find(key);
@@ -132,31 +157,73 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
         }
         it = tile_of.emplace(key, sh.tiles.back().get()).first;
       }
-      ms.kind = Shading::Kind::kProcedural;
-      ms.tile = it->second;
+      texture_of[m].tile = it->second;
     }
   }
+  const Eigen::Vector3f light = options_.light_dir_W.normalized();
   const auto& meshes = scene.meshes();
   sh.meshes.resize(meshes.size());
-  static const Shading::MaterialShading kDefault;
   for (std::size_t k = 0; k < meshes.size(); ++k) {
     const Mesh& mesh = meshes[k];
     Shading::MeshShading& mh = sh.meshes[k];
-    mh.material = (mesh.material >= 0 && static_cast<std::size_t>(mesh.material) < sh.materials.size())
-                      ? &sh.materials[mesh.material]
-                      : &kDefault;
-    mh.has_uvs = mesh.uvs.size() == mesh.positions_W.size() && !mesh.uvs.empty();
-    if (!mh.has_uvs) continue;
-    mh.uv_per_m.resize(mesh.triangles.size());
+    MaterialTexture tex;
+    if (mesh.material >= 0 && static_cast<std::size_t>(mesh.material) < materials.size()) {
+      const Material& mat = materials[mesh.material];
+      mh.albedo_bgr = {mat.albedo_rgb.z(), mat.albedo_rgb.y(), mat.albedo_rgb.x()};
+      mh.textured = !mat.textureless;
+      tex = texture_of[mesh.material];
+    }
+    mh.image = tex.image;
+    mh.grey = tex.tile ? &tex.tile->texture() : nullptr;
+    // Texture units per surface unit, and texels per texture unit.
+    const float unit_scale = tex.tile ? static_cast<float>(1.0 / tex.tile->period_m()) : 1.0f;
+    const float texels_per_unit =
+        tex.tile ? static_cast<float>(ProceduralTile::kResolution)
+        : tex.image
+            ? std::sqrt(static_cast<float>(tex.image->width()) * static_cast<float>(tex.image->height()))
+            : 0.0f;
+    const bool has_uvs = mesh.uvs.size() == mesh.positions_W.size() && !mesh.uvs.empty();
+    mh.triangles.resize(mesh.triangles.size());
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
       const Eigen::Vector3i& tri = mesh.triangles[t];
-      const Eigen::Vector3f e1 = mesh.positions_W[tri[1]] - mesh.positions_W[tri[0]];
-      const Eigen::Vector3f e2 = mesh.positions_W[tri[2]] - mesh.positions_W[tri[0]];
-      const Eigen::Vector2f f1 = mesh.uvs[tri[1]] - mesh.uvs[tri[0]];
-      const Eigen::Vector2f f2 = mesh.uvs[tri[2]] - mesh.uvs[tri[0]];
-      const float area_w = e1.cross(e2).norm();
-      const float area_uv = std::abs(f1.x() * f2.y() - f1.y() * f2.x());
-      mh.uv_per_m[t] = area_w > 0.0f ? std::sqrt(area_uv / area_w) : 0.0f;
+      Shading::TriangleShading& ts = mh.triangles[t];
+      const Eigen::Vector3f& p0 = mesh.positions_W[tri[0]];
+      const Eigen::Vector3f e1 = mesh.positions_W[tri[1]] - p0;
+      const Eigen::Vector3f e2 = mesh.positions_W[tri[2]] - p0;
+      const Eigen::Vector3f cross = e1.cross(e2);
+      const float area_w = cross.norm();
+      const Eigen::Vector3f n = area_w > 0.0f ? Eigen::Vector3f(cross / area_w) : Eigen::Vector3f::UnitZ();
+      ts.n_x = n.x();
+      ts.n_y = n.y();
+      ts.n_z = n.z();
+      ts.lambert = options_.ambient + (1.0f - options_.ambient) * std::abs(n.dot(light));
+      // Surface coordinates of the three vertices: the mesh's uvs, or a planar
+      // projection along the dominant normal axis in metres (linear, so the
+      // barycentric interpolation of the vertices' values is exact).
+      Eigen::Vector2f uv[3];
+      float uv_per_m = 1.0f;
+      if (has_uvs) {
+        for (int v = 0; v < 3; ++v) uv[v] = mesh.uvs[tri[v]];
+        const Eigen::Vector2f f1 = uv[1] - uv[0], f2 = uv[2] - uv[0];
+        const float area_uv = std::abs(f1.x() * f2.y() - f1.y() * f2.x());
+        uv_per_m = area_w > 0.0f ? std::sqrt(area_uv / area_w) : 0.0f;
+      } else {
+        const Eigen::Vector3f an = n.cwiseAbs();
+        for (int v = 0; v < 3; ++v) {
+          const Eigen::Vector3f& p = mesh.positions_W[tri[v]];
+          if (an.z() >= an.x() && an.z() >= an.y()) uv[v] = {p.x(), p.y()};
+          else if (an.x() >= an.y()) uv[v] = {p.y(), p.z()};
+          else uv[v] = {p.x(), p.z()};
+        }
+      }
+      for (int v = 0; v < 3; ++v) uv[v] *= unit_scale;
+      ts.s0 = uv[0].x();
+      ts.t0 = uv[0].y();
+      ts.ds1 = uv[1].x() - uv[0].x();
+      ts.dt1 = uv[1].y() - uv[0].y();
+      ts.ds2 = uv[2].x() - uv[0].x();
+      ts.dt2 = uv[2].y() - uv[0].y();
+      ts.texels_per_m = uv_per_m * unit_scale * texels_per_unit;
     }
   }
 }
@@ -172,111 +239,148 @@ void CheckPose(const Eigen::Isometry3d& X_WB) {
   }
 }
 
-/// Casts every tile's rays from X_WB and calls shade(pixel, dir_W, hit) per pixel.
+/// Casts every tile's rays from X_WB as 16-wide packets and calls
+/// shade(pixels, n, rays, hits, pixel_angles) per packet (n <= 16 lanes).
 template <typename Shade>
 void TraceTiles(const Scene& scene, const RayTable& rays, const Eigen::Isometry3d& X_WB,
                 const Shade& shade) {
-  const Eigen::Matrix3f R_WC = (X_WB.linear() * rays.rig().R_BC).cast<float>();
+  const Eigen::Matrix3f R = (X_WB.linear() * rays.rig().R_BC).cast<float>();
   const Eigen::Vector3f p_WC = X_WB.translation().cast<float>();
+  const float* rx = rays.packed_ray_x();
+  const float* ry = rays.packed_ray_y();
+  const float* rz = rays.packed_ray_z();
+  const float* angle = rays.packed_pixel_angle();
   tbb::parallel_for(tbb::blocked_range<int>(0, rays.num_tiles()), [&](const tbb::blocked_range<int>& range) {
-    constexpr int kMax = RayTable::kTile * RayTable::kTile;
-    std::array<Eigen::Vector3f, kMax> origins, dirs;
-    std::array<std::optional<Hit>, kMax> hits;
+    RayPacket16 packet;
+    HitPacket16 hits;
     for (int tile = range.begin(); tile != range.end(); ++tile) {
       const auto pixels = rays.tile_pixels(tile);
-      const std::size_t n = pixels.size();
-      for (std::size_t k = 0; k < n; ++k) {
-        origins[k] = p_WC;
-        dirs[k] = R_WC * rays.ray_C(pixels[k]);
+      const int count = static_cast<int>(pixels.size());
+      for (int start = 0; start < count; start += 16) {
+        const int n = std::min(16, count - start);
+        const int o = rays.packed_begin(tile) + start;
+        for (int k = 0; k < 16; ++k) {  // All 16 lanes (padded): vectorised.
+          const float x = rx[o + k], y = ry[o + k], z = rz[o + k];
+          packet.dir_x[k] = R(0, 0) * x + R(0, 1) * y + R(0, 2) * z;
+          packet.dir_y[k] = R(1, 0) * x + R(1, 1) * y + R(1, 2) * z;
+          packet.dir_z[k] = R(2, 0) * x + R(2, 1) * y + R(2, 2) * z;
+        }
+        scene.IntersectPacket(p_WC, packet, n, hits);
+        shade(pixels.data() + start, n, packet, hits, angle + o);
       }
-      scene.IntersectMany({origins.data(), n}, {dirs.data(), n}, {hits.data(), n});
-      for (std::size_t k = 0; k < n; ++k) shade(pixels[k], dirs[k], hits[k]);
     }
   });
+}
+
+inline std::uint8_t ToByte(float v) {
+  return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
 }
 
 }  // namespace
 
 RenderedFrame Renderer::Render(const Eigen::Isometry3d& X_WB) const {
+  RenderedFrame f;
+  Render(X_WB, f);
+  return f;
+}
+
+void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
   CheckPose(X_WB);
   const int w = rays_->width(), h = rays_->height();
-  RenderedFrame f;
-  f.bgr = cv::Mat::zeros(h, w, CV_8UC3);
-  f.grey = cv::Mat::zeros(h, w, CV_8UC1);
-  f.depth_m = cv::Mat(h, w, CV_32FC1, cv::Scalar(kInf));
-  f.textured = cv::Mat::zeros(h, w, CV_8UC1);
+  f.bgr.create(h, w, CV_8UC3);
+  f.grey.create(h, w, CV_8UC1);
+  f.depth_m.create(h, w, CV_32FC1);
+  f.textured.create(h, w, CV_8UC1);
   std::uint8_t* bgr = f.bgr.ptr<std::uint8_t>();
   std::uint8_t* grey = f.grey.ptr<std::uint8_t>();
   float* depth = f.depth_m.ptr<float>();
   std::uint8_t* textured = f.textured.ptr<std::uint8_t>();
-  const Eigen::Vector3f p_WC = X_WB.translation().cast<float>();
+  for (const int i : rays_->no_ray_pixels()) {
+    bgr[3 * static_cast<std::size_t>(i)] = bgr[3 * static_cast<std::size_t>(i) + 1] =
+        bgr[3 * static_cast<std::size_t>(i) + 2] = 0;
+    grey[i] = 0;
+    depth[i] = kInf;
+    textured[i] = 0;
+  }
   const Shading& sh = *shading_;
-  const auto& meshes = scene_->meshes();
-  const Eigen::Vector3f light = options_.light_dir_W.normalized();
-  const float ambient = options_.ambient, diffuse = 1.0f - options_.ambient;
   const bool filter = options_.filter_textures;
-  const float sky = options_.sky_grey;
+  const std::uint8_t sky = ToByte(options_.sky_grey);
 
-  auto to_byte = [](float v) {
-    return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
-  };
-  TraceTiles(*scene_, *rays_, X_WB, [&](int i, const Eigen::Vector3f& dir_W, const std::optional<Hit>& hit) {
-    Eigen::Vector3f colour;
-    if (!hit) {
-      colour.setConstant(sky);
-    } else {
-      depth[i] = hit->range_m;
-      const Shading::MeshShading& mh = sh.meshes[hit->mesh];
-      const Shading::MaterialShading& ms = *mh.material;
-      textured[i] = ms.textured ? 255 : 0;
-      const float nn = hit->normal_W.norm();
-      const Eigen::Vector3f n = nn > 0.0f ? Eigen::Vector3f(hit->normal_W / nn) : Eigen::Vector3f::UnitZ();
-      const float lambert = ambient + diffuse * std::abs(n.dot(light));
-      Eigen::Vector3f surface = ms.albedo_bgr;
-      if (ms.kind != Shading::Kind::kFlat) {
-        const float cos_inc = std::max(kMinCosIncidence, std::abs(n.dot(dir_W)));
-        const float footprint_m = filter ? hit->range_m * rays_->pixel_angle_rad(i) / cos_inc : 0.0f;
-        const Mesh& mesh = meshes[hit->mesh];
-        Eigen::Vector2f uv;
-        float uv_per_m = 1.0f;
-        if (mh.has_uvs) {
-          const Eigen::Vector3i& tri = mesh.triangles[hit->triangle];
-          const float b1 = hit->bary_u, b2 = hit->bary_v, b0 = 1.0f - b1 - b2;
-          uv = b0 * mesh.uvs[tri[0]] + b1 * mesh.uvs[tri[1]] + b2 * mesh.uvs[tri[2]];
-          uv_per_m = mh.uv_per_m[hit->triangle];
-        } else {
-          // Planar projection along the dominant normal axis, in metres.
-          const Eigen::Vector3f p = p_WC + hit->range_m * dir_W;
-          const Eigen::Vector3f an = n.cwiseAbs();
-          if (an.z() >= an.x() && an.z() >= an.y()) uv = {p.x(), p.y()};
-          else if (an.x() >= an.y()) uv = {p.y(), p.z()};
-          else uv = {p.x(), p.z()};
-        }
-        if (ms.kind == Shading::Kind::kImage) {
-          surface = ms.image->Sample(uv.x(), uv.y(), footprint_m * uv_per_m * ms.image_size_texels);
-        } else {
-          surface = ms.albedo_bgr.cwiseProduct(ms.tile->Sample(uv.x(), uv.y(), footprint_m * uv_per_m));
-        }
+  TraceTiles(*scene_, *rays_, X_WB, [&](const int* pixels, int n, const RayPacket16& rays,
+                                        const HitPacket16& hits, const float* pixel_angle) {
+    // Pass 1: per lane, the triangle's shading record and the texture lookup.
+    alignas(64) float s[16], t[16], footprint[16], sample[16];
+    const Shading::TriangleShading* tri[16];
+    const Shading::MeshShading* mesh[16];
+    for (int k = 0; k < n; ++k) {
+      const int i = pixels[k];
+      depth[i] = hits.range_m[k];
+      if (hits.mesh[k] == HitPacket16::kNoHit) {
+        mesh[k] = nullptr;
+        continue;
       }
-      colour = surface * lambert;
+      const Shading::MeshShading& mh = sh.meshes[hits.mesh[k]];
+      const Shading::TriangleShading& ts = mh.triangles[hits.triangle[k]];
+      mesh[k] = &mh;
+      tri[k] = &ts;
+      const float b1 = hits.bary_u[k], b2 = hits.bary_v[k];
+      s[k] = ts.s0 + b1 * ts.ds1 + b2 * ts.ds2;
+      t[k] = ts.t0 + b1 * ts.dt1 + b2 * ts.dt2;
+      const float cos_inc = std::max(
+          kMinCosIncidence, std::abs(ts.n_x * rays.dir_x[k] + ts.n_y * rays.dir_y[k] + ts.n_z * rays.dir_z[k]));
+      footprint[k] = filter ? hits.range_m[k] * pixel_angle[k] / cos_inc * ts.texels_per_m : 0.0f;
     }
-    std::uint8_t* px = bgr + 3 * static_cast<std::size_t>(i);
-    px[0] = to_byte(colour[0]);
-    px[1] = to_byte(colour[1]);
-    px[2] = to_byte(colour[2]);
-    grey[i] = to_byte(0.114f * colour[0] + 0.587f * colour[1] + 0.299f * colour[2]);
+    // Pass 2: grey tiles sampled in runs of lanes on the same tile (a packet
+    // is 16 neighbouring pixels, usually on one wall).
+    for (int k = 0; k < n;) {
+      const MipTexture* tex = mesh[k] ? mesh[k]->grey : nullptr;
+      int end = k + 1;
+      while (end < n && (mesh[end] ? mesh[end]->grey : nullptr) == tex) ++end;
+      if (tex) tex->SampleGrey(s + k, t + k, footprint + k, end - k, sample + k);
+      k = end;
+    }
+    // Pass 3: colour and bytes.
+    for (int k = 0; k < n; ++k) {
+      const int i = pixels[k];
+      std::uint8_t* px = bgr + 3 * static_cast<std::size_t>(i);
+      if (!mesh[k]) {
+        px[0] = px[1] = px[2] = grey[i] = sky;
+        textured[i] = 0;
+        continue;
+      }
+      const Shading::MeshShading& mh = *mesh[k];
+      textured[i] = mh.textured ? 255 : 0;
+      Eigen::Vector3f colour;
+      if (mh.grey) {
+        colour = mh.albedo_bgr * (sample[k] * tri[k]->lambert);
+      } else if (mh.image) {
+        colour = mh.image->Sample(s[k], t[k], footprint[k]) * tri[k]->lambert;
+      } else {
+        colour = mh.albedo_bgr * tri[k]->lambert;
+      }
+      px[0] = ToByte(colour[0]);
+      px[1] = ToByte(colour[1]);
+      px[2] = ToByte(colour[2]);
+      grey[i] = ToByte(0.114f * colour[0] + 0.587f * colour[1] + 0.299f * colour[2]);
+    }
   });
-  return f;
 }
 
 cv::Mat Renderer::RenderDepth(const Eigen::Isometry3d& X_WB) const {
-  CheckPose(X_WB);
-  cv::Mat depth(rays_->height(), rays_->width(), CV_32FC1, cv::Scalar(kInf));
-  float* d = depth.ptr<float>();
-  TraceTiles(*scene_, *rays_, X_WB, [&](int i, const Eigen::Vector3f&, const std::optional<Hit>& hit) {
-    if (hit) d[i] = hit->range_m;
-  });
+  cv::Mat depth;
+  RenderDepth(X_WB, depth);
   return depth;
+}
+
+void Renderer::RenderDepth(const Eigen::Isometry3d& X_WB, cv::Mat& depth_m) const {
+  CheckPose(X_WB);
+  depth_m.create(rays_->height(), rays_->width(), CV_32FC1);
+  float* d = depth_m.ptr<float>();
+  for (const int i : rays_->no_ray_pixels()) d[i] = kInf;
+  TraceTiles(*scene_, *rays_, X_WB, [&](const int* pixels, int n, const RayPacket16&,
+                                        const HitPacket16& hits, const float*) {
+    for (int k = 0; k < n; ++k) d[pixels[k]] = hits.range_m[k];
+  });
 }
 
 Eigen::Isometry3d BodyPose(const Eigen::Vector3d& p_WB, double yaw_rad, double pitch_rad,

@@ -66,6 +66,17 @@ class RayTable {
     return {tile_pixels_.data() + tile_begin_[tile],
             static_cast<std::size_t>(tile_begin_[tile + 1] - tile_begin_[tile])};
   }
+  /// Offset of the tile's first pixel in the packed arrays below: a multiple of
+  /// 16, each tile padded to whole 16-ray packets by repeating its last ray.
+  int packed_begin(int tile) const { return packed_begin_[tile]; }
+  /// The rays in C (x, y, z) and pixel angles of all tiles' pixels, structure of
+  /// arrays in tile order: entry packed_begin(t) + k belongs to tile_pixels(t)[k].
+  const float* packed_ray_x() const { return packed_x_.data(); }
+  const float* packed_ray_y() const { return packed_y_.data(); }
+  const float* packed_ray_z() const { return packed_z_.data(); }
+  const float* packed_pixel_angle() const { return packed_angle_.data(); }
+  /// Pixels without a ray (outside a fisheye's image circle), ascending.
+  std::span<const int> no_ray_pixels() const { return no_ray_pixels_; }
 
  private:
   vision::CameraRig rig_;
@@ -74,6 +85,9 @@ class RayTable {
   std::vector<float> pixel_angle_rad_;
   std::vector<int> tile_begin_;
   std::vector<int> tile_pixels_;
+  std::vector<int> packed_begin_;
+  std::vector<float> packed_x_, packed_y_, packed_z_, packed_angle_;
+  std::vector<int> no_ray_pixels_;
 };
 
 struct RenderOptions {
@@ -113,8 +127,17 @@ class Renderer {
   /// pose is not finite.
   RenderedFrame Render(const Eigen::Isometry3d& X_WB) const;
 
+  /// The same into `frame`: its four images are (re)allocated only if their
+  /// size or type is wrong, so a frame rendered into again and again costs no
+  /// allocation; every pixel is written (same bits as Render(X_WB)). The images
+  /// are written in place: a cv::Mat header copied from `frame` earlier shares
+  /// their pixels (clone() what must survive the next call).
+  void Render(const Eigen::Isometry3d& X_WB, RenderedFrame& frame) const;
+
   /// Depth only (no shading), e.g. for occlusion tests in frame 2.
   cv::Mat RenderDepth(const Eigen::Isometry3d& X_WB) const;
+  /// The same into depth_m (reused if CV_32FC1 of the camera's size).
+  void RenderDepth(const Eigen::Isometry3d& X_WB, cv::Mat& depth_m) const;
 
   const RayTable& rays() const { return *rays_; }
   const RenderOptions& options() const { return options_; }

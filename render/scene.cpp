@@ -317,6 +317,44 @@ void Scene::IntersectMany(std::span<const Eigen::Vector3f> origins_W,
   }
 }
 
+void Scene::IntersectPacket(const Eigen::Vector3f& origin_W, const RayPacket16& rays, int n,
+                            HitPacket16& hits) const {
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[16];
+  // Branch-free lane loops over whole arrays, so that the compiler vectorises
+  // them (lanes >= n are masked off by `valid`; their directions are ignored).
+  const float ox = origin_W.x(), oy = origin_W.y(), oz = origin_W.z();
+  for (int k = 0; k < 16; ++k) {
+    valid[k] = -static_cast<int>(k < n);
+    rh.ray.org_x[k] = ox;
+    rh.ray.org_y[k] = oy;
+    rh.ray.org_z[k] = oz;
+    rh.ray.dir_x[k] = rays.dir_x[k];
+    rh.ray.dir_y[k] = rays.dir_y[k];
+    rh.ray.dir_z[k] = rays.dir_z[k];
+    rh.ray.tnear[k] = 0.0f;
+    rh.ray.tfar[k] = std::numeric_limits<float>::max();
+    rh.ray.time[k] = 0.0f;
+    rh.ray.mask[k] = 0xFFFFFFFFu;
+    rh.ray.id[k] = static_cast<unsigned>(k);
+    rh.ray.flags[k] = 0;
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(valid, impl_->scene, &ctx, &rh);
+  static_assert(HitPacket16::kNoHit == RTC_INVALID_GEOMETRY_ID);
+  for (int k = 0; k < 16; ++k) {
+    hits.range_m[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar[k] : kInf;
+    hits.mesh[k] = rh.hit.geomID[k];
+    hits.triangle[k] = rh.hit.primID[k];
+    hits.bary_u[k] = rh.hit.u[k];
+    hits.bary_v[k] = rh.hit.v[k];
+  }
+}
+
 double Scene::Clearance(const Eigen::Vector3d& p_W, double max_radius_m) const {
   PointQueryUser user{&impl_->meshes, p_W.cast<float>(), kInf};
   alignas(16) RTCPointQuery query;

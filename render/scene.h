@@ -23,6 +23,25 @@ struct Hit {
   Eigen::Vector3f normal_W{0, 0, 1};  ///< Unnormalised geometric normal.
 };
 
+/// Up to 16 rays from one origin, structure of arrays (unit directions, world
+/// frame): the renderer's packets, handed to Embree without reshuffling.
+struct RayPacket16 {
+  alignas(64) float dir_x[16];
+  alignas(64) float dir_y[16];
+  alignas(64) float dir_z[16];
+};
+
+/// The hits of a RayPacket16, structure of arrays (the fields of Hit without
+/// the normal). A ray that escapes has range_m = +inf and mesh = kNoHit.
+struct HitPacket16 {
+  static constexpr unsigned kNoHit = ~0u;
+  alignas(64) float range_m[16];
+  alignas(64) unsigned mesh[16];
+  alignas(64) unsigned triangle[16];
+  alignas(64) float bary_u[16];
+  alignas(64) float bary_v[16];
+};
+
 /// Owns an Embree device and committed scene built from meshes (copied in).
 /// Move-only. All query functions are const and safe to call from many threads.
 class Scene {
@@ -59,6 +78,13 @@ class Scene {
   void IntersectMany(std::span<const Eigen::Vector3f> origins_W,
                      std::span<const Eigen::Vector3f> dirs_W,
                      std::span<std::optional<Hit>> hits) const;
+
+  /// One 16-wide Embree packet from origin_W: lanes [0, n) of rays, n in
+  /// [1, 16] (lanes >= n are masked off, their directions ignored, and left as
+  /// misses in hits). Each lane's hit equals
+  /// IntersectMany's for the same ray. No allocation, no checks beyond n.
+  void IntersectPacket(const Eigen::Vector3f& origin_W, const RayPacket16& rays, int n,
+                       HitPacket16& hits) const;
 
   /// Distance from p_W to the nearest surface point, or +inf if nothing lies
   /// within max_radius_m (Embree point query, exact closest point on each

@@ -236,22 +236,35 @@ inline float GreyBilinear(const std::vector<float>& texels, int width, int heigh
 }
 }  // namespace
 
+namespace {
+/// The trilinear grey sample of Sample's one-channel path.
+template <typename Level>
+inline float GreyTrilinear(const std::vector<Level>& levels, float s, float t, float footprint_texels) {
+  const int num_levels = static_cast<int>(levels.size());
+  const Level& first = levels.front();
+  if (!(footprint_texels > 1.0f)) return GreyBilinear(first.bgr, first.width, first.height, s, t);
+  const float lod = std::min(FastLog2(footprint_texels), static_cast<float>(num_levels - 1));
+  const int l0 = static_cast<int>(lod);
+  const float frac = lod - l0;
+  const Level& la = levels[l0];
+  const float a = GreyBilinear(la.bgr, la.width, la.height, s, t);
+  if (frac <= 0.0f || l0 + 1 >= num_levels) return a;
+  const Level& lb = levels[l0 + 1];
+  const float b = GreyBilinear(lb.bgr, lb.width, lb.height, s, t);
+  return a + frac * (b - a);
+}
+}  // namespace
+
+void MipTexture::SampleGrey(const float* s, const float* t, const float* footprint_texels, int n,
+                            float* out) const {
+  if (channels_ != 1) throw std::logic_error("MipTexture::SampleGrey on a three-channel texture");
+  for (int k = 0; k < n; ++k) out[k] = GreyTrilinear(levels_, s[k], t[k], footprint_texels[k]);
+}
+
 Eigen::Vector3f MipTexture::Sample(float s, float t, float footprint_texels) const {
   if (channels_ == 1) {
     // The procedural tiles' path: one fused function, no Vector3f arithmetic.
-    const Level& first = levels_.front();
-    if (!(footprint_texels > 1.0f)) {
-      return Eigen::Vector3f::Constant(GreyBilinear(first.bgr, first.width, first.height, s, t));
-    }
-    const float lod = std::min(FastLog2(footprint_texels), static_cast<float>(num_levels() - 1));
-    const int l0 = static_cast<int>(lod);
-    const float frac = lod - l0;
-    const Level& la = levels_[l0];
-    const float a = GreyBilinear(la.bgr, la.width, la.height, s, t);
-    if (frac <= 0.0f || l0 + 1 >= num_levels()) return Eigen::Vector3f::Constant(a);
-    const Level& lb = levels_[l0 + 1];
-    const float b = GreyBilinear(lb.bgr, lb.width, lb.height, s, t);
-    return Eigen::Vector3f::Constant(a + frac * (b - a));
+    return Eigen::Vector3f::Constant(GreyTrilinear(levels_, s, t, footprint_texels));
   }
   if (!(footprint_texels > 1.0f)) return SampleLevel(s, t, 0);
   const float lod = std::min(FastLog2(footprint_texels), static_cast<float>(num_levels() - 1));

@@ -40,6 +40,15 @@ class MipTexture {
   /// between (a cheap, continuous, monotonic log2).
   Eigen::Vector3f Sample(float s, float t, float footprint_texels) const;
 
+  /// Channels stored: 1 (grey) or 3 (B, G, R).
+  int channels() const { return channels_; }
+
+  /// Grey textures (channels() == 1) only, many samples at once:
+  /// out[k] = Sample(s[k], t[k], footprint_texels[k]).x() for k in [0, n), same
+  /// bits. Throws std::logic_error on a three-channel texture.
+  void SampleGrey(const float* s, const float* t, const float* footprint_texels, int n,
+                  float* out) const;
+
   /// Bilinear sample of one pyramid level (level clamped to the valid range).
   Eigen::Vector3f SampleLevel(float s, float t, int level) const;
 

@@ -45,13 +45,18 @@ struct Motion {
   }
 };
 
+void PrepareOutput(const RayTable& rays, vision::PixelFlow& out) {
+  out.flow_px_per_frame.create(rays.height(), rays.width(), CV_32FC2);
+  out.valid.create(rays.height(), rays.width(), CV_8UC1);
+}
+
+/// Any camera model: the point projected through CameraModel::RayToPixel in
+/// double precision. visible(point_C1, point_C2, uv2) decides occlusion.
 template <typename Visible>
-vision::PixelFlow FlowCore(const RayTable& rays, const cv::Mat& depth1_m, const Motion& motion,
-                           const Visible& visible) {
+void FlowCore(const RayTable& rays, const cv::Mat& depth1_m, const Motion& motion,
+              const Visible& visible, vision::PixelFlow& out) {
   const int w = rays.width(), h = rays.height();
-  vision::PixelFlow out;
-  out.flow_px_per_frame = cv::Mat(h, w, CV_32FC2, cv::Scalar(0.0f, 0.0f));
-  out.valid = cv::Mat::zeros(h, w, CV_8UC1);
+  PrepareOutput(rays, out);
   const vision::CameraModel& cam = rays.model();
   const bool wraps = cam.wraps_horizontally();
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& range) {
@@ -60,6 +65,8 @@ vision::PixelFlow FlowCore(const RayTable& rays, const cv::Mat& depth1_m, const 
       cv::Vec2f* flow = out.flow_px_per_frame.ptr<cv::Vec2f>(r);
       std::uint8_t* valid = out.valid.ptr<std::uint8_t>(r);
       for (int c = 0; c < w; ++c) {
+        flow[c] = cv::Vec2f(0.0f, 0.0f);
+        valid[c] = 0;
         const int i = r * w + c;
         const double range1 = d1[c];
         if (!rays.has_ray(i) || !std::isfinite(range1)) continue;
@@ -79,49 +86,168 @@ vision::PixelFlow FlowCore(const RayTable& rays, const cv::Mat& depth1_m, const 
       }
     }
   });
-  return out;
 }
+
+}  // namespace
+
+namespace {
+
+/// Equirect and cylinder (the panoramas): the projection into camera 2 in float,
+/// as angle differences from frame 1's ray, so the flow carries rounding of the
+/// motion (~1e-7 relative) rather than of the absolute angle. du from the change
+/// of azimuth, atan2(h1 x h2, h1 . h2) of the horizontal components, falls in
+/// [-W/2, W/2) by construction; dv from the change of elevation (equirect) or
+/// the cylinder's tan(beta) row law. visible(point_C1, point_C2, u2, v2, range2)
+/// decides occlusion, with (u2, v2) wrapped into the image.
+template <typename Visible>
+void PanoramaFlowCore(const RayTable& rays, const cv::Mat& depth1_m, const Motion& motion,
+                      const Visible& visible, vision::PixelFlow& out) {
+  const int w = rays.width(), h = rays.height();
+  PrepareOutput(rays, out);
+  const bool equirect = rays.model().projection() == vision::Projection::kEquirect;
+  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+  const float u_per_rad = static_cast<float>(w / (2.0 * 3.14159265358979323846));
+  const float v_per_rad = static_cast<float>(h / 3.14159265358979323846);
+  // Cylinder: v = H/2 - f tan(beta), f = (H/2) / tan(VFOV/2).
+  const float focal = equirect ? 0.0f : static_cast<float>(0.5 * h / std::tan(0.5 * rays.model().fov_rad()));
+  const Eigen::Matrix3f R = motion.R_C2C1.cast<float>();
+  const Eigen::Vector3f p = motion.p_C2C1_C2.cast<float>();
+  tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& range) {
+    for (int r = range.begin(); r != range.end(); ++r) {
+      const float* d1 = depth1_m.ptr<float>(r);
+      cv::Vec2f* flow = out.flow_px_per_frame.ptr<cv::Vec2f>(r);
+      std::uint8_t* valid = out.valid.ptr<std::uint8_t>(r);
+      const float centre_v = static_cast<float>(r) + 0.5f;
+      for (int c = 0; c < w; ++c) {
+        flow[c] = cv::Vec2f(0.0f, 0.0f);
+        valid[c] = 0;
+        const int i = r * w + c;
+        const float range1 = d1[c];
+        if (!rays.has_ray(i) || !(range1 < std::numeric_limits<float>::infinity())) continue;
+        const Eigen::Vector3f& ray = rays.ray_C(i);
+        const float x1 = ray.x() * range1, y1 = ray.y() * range1, z1 = ray.z() * range1;
+        const float x2 = R(0, 0) * x1 + R(0, 1) * y1 + R(0, 2) * z1 + p.x();
+        const float y2 = R(1, 0) * x1 + R(1, 1) * y1 + R(1, 2) * z1 + p.y();
+        const float z2 = R(2, 0) * x1 + R(2, 1) * y1 + R(2, 2) * z1 + p.z();
+        const float rho2 = std::sqrt(x2 * x2 + y2 * y2);
+        const float range2 = std::sqrt(rho2 * rho2 + z2 * z2);
+        if (!(range2 > 0.0f)) continue;
+        // Azimuth grows to the image's left: du = -(W / 2 pi) d(alpha).
+        float du = -u_per_rad * Atan2Fast(ray.x() * y2 - ray.y() * x2, ray.x() * x2 + ray.y() * y2);
+        if (du >= 0.5f * fw) du -= fw;
+        float dv, v2;
+        if (equirect) {
+          const float rho1 = std::sqrt(ray.x() * ray.x() + ray.y() * ray.y());
+          dv = -v_per_rad * Atan2Fast(z2 * rho1 - ray.z() * rho2, rho1 * rho2 + ray.z() * z2);
+          v2 = centre_v + dv;
+        } else {
+          if (!(rho2 > 0.0f)) continue;
+          v2 = 0.5f * fh - focal * z2 / rho2;
+          if (v2 < 0.0f || v2 > fh) continue;
+          dv = v2 - centre_v;
+        }
+        float u2 = static_cast<float>(c) + 0.5f + du;
+        if (u2 < 0.0f) u2 += fw;
+        if (u2 >= fw) u2 -= fw;
+        if (!visible(i, range1, Eigen::Vector3f(x2, y2, z2), u2, v2, range2)) continue;
+        flow[c] = cv::Vec2f(du, dv);
+        valid[c] = 255;
+      }
+    }
+  });
+}
+
+/// floor for |x| < 2^31 without a libm call.
+inline int FloorToInt(float x) {
+  const int i = static_cast<int>(x);
+  return x < static_cast<float>(i) ? i - 1 : i;
+}
+
+bool IsPanorama(const RayTable& rays) {
+  const vision::Projection p = rays.model().projection();
+  return p == vision::Projection::kEquirect || p == vision::Projection::kCylinder;
+}
+
+/// The occlusion test against frame 2's depth (TrueFlowOptions): the four depth
+/// pixels around (u2, v2), wrapped across a panorama's seam.
+struct DepthVisibility {
+  const cv::Mat& depth2_m;
+  int w, h;
+  bool wraps;
+  float rel, abs_m;
+  bool operator()(float u2, float v2, float range2) const {
+    // At a border the pair is shifted inwards (not clamped onto one row or
+    // column) so that their spread sees the gradient.
+    int c0 = FloorToInt(u2 - 0.5f);
+    int r0 = FloorToInt(v2 - 0.5f);
+    r0 = std::clamp(r0, 0, std::max(0, h - 2));
+    if (!wraps) c0 = std::clamp(c0, 0, std::max(0, w - 2));
+    // c0 >= -1 and u2 < w on a panorama, so one fold wraps a column.
+    const int ca = wraps && c0 < 0 ? c0 + w : c0;
+    const int cb = wraps ? (c0 + 1 >= w ? c0 + 1 - w : c0 + 1) : std::min(c0 + 1, w - 1);
+    const float* d2a = depth2_m.ptr<float>(r0);
+    const float* d2b = depth2_m.ptr<float>(std::min(r0 + 1, h - 1));
+    const float lo = std::min(std::min(d2a[ca], d2a[cb]), std::min(d2b[ca], d2b[cb]));
+    const float hi = std::max(std::max(d2a[ca], d2a[cb]), std::max(d2b[ca], d2b[cb]));
+    if (std::isinf(hi)) return true;  // Sky around it: nothing in front.
+    // At a border the point may lie outside the four centres, up to half a
+    // pixel beyond them: allow their spread once more.
+    const float nearer = range2 * (1.0f - rel) - abs_m - (hi - lo);
+    return !(hi < nearer);
+  }
+};
+
+/// The occlusion test by casting the segment from camera 2 to the point.
+struct RayVisibility {
+  const Scene& scene;
+  const Motion& motion;
+  bool operator()(const Eigen::Vector3d& point_C1, double range2) const {
+    const Eigen::Vector3d p_W = motion.p_WC1 + motion.R_WC1 * point_C1;
+    // Stop short of the surface itself: Embree's float hit point lies within
+    // ~1e-6 relative of it; 1e-4 m + 1e-4 range spares the surface but not an
+    // occluder in front.
+    const double stop = range2 - (1e-4 + 1e-4 * range2);
+    if (!(stop > 0.0)) return true;
+    const Eigen::Vector3d end = motion.p_WC2 + (p_W - motion.p_WC2) * (stop / range2);
+    return !scene.SegmentBlocked(motion.p_WC2, end);
+  }
+};
 
 }  // namespace
 
 vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
                                   const Eigen::Isometry3d& X_WB1, const Eigen::Isometry3d& X_WB2,
                                   const cv::Mat& depth2_m, const TrueFlowOptions& options) {
+  vision::PixelFlow out;
+  ComputeTrueFlow(rays, depth1_m, X_WB1, X_WB2, depth2_m, out, options);
+  return out;
+}
+
+void ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m, const Eigen::Isometry3d& X_WB1,
+                     const Eigen::Isometry3d& X_WB2, const cv::Mat& depth2_m, vision::PixelFlow& out,
+                     const TrueFlowOptions& options) {
   CheckInputs(rays, depth1_m, "frame 1 depth");
   CheckInputs(rays, depth2_m, "frame 2 depth");
   CheckPose(X_WB1, "X_WB1");
   CheckPose(X_WB2, "X_WB2");
   const Motion motion(rays, X_WB1, X_WB2);
-  const int w = rays.width(), h = rays.height();
-  const bool wraps = rays.model().wraps_horizontally();
-  const double rel = options.occlusion_rel, abs_m = options.occlusion_abs_m;
-  return FlowCore(rays, depth1_m, motion,
-                  [&](const Eigen::Vector3d&, const Eigen::Vector3d& point_C2, const Eigen::Vector2d& uv2) {
-                    // The four pixel centres around uv2 (wrapped across a
-                    // panorama's seam).
-                    // At a border the pair is shifted inwards (not clamped onto
-                    // one row or column) so that their spread sees the gradient.
-                    int c0 = static_cast<int>(std::floor(uv2.x() - 0.5));
-                    int r0 = static_cast<int>(std::floor(uv2.y() - 0.5));
-                    r0 = std::clamp(r0, 0, std::max(0, h - 2));
-                    if (!wraps) c0 = std::clamp(c0, 0, std::max(0, w - 2));
-                    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-                    for (int dr = 0; dr < 2; ++dr) {
-                      const int rr = std::min(r0 + dr, h - 1);
-                      const float* d2 = depth2_m.ptr<float>(rr);
-                      for (int dc = 0; dc < 2; ++dc) {
-                        int cc = c0 + dc;
-                        cc = wraps ? ((cc % w) + w) % w : std::min(cc, w - 1);
-                        lo = std::min(lo, d2[cc]);
-                        hi = std::max(hi, d2[cc]);
-                      }
-                    }
-                    if (std::isinf(hi)) return true;  // Sky around it: nothing in front.
-                    // At a border the point may lie outside the four centres, up
-                    // to half a pixel beyond them: allow their spread once more.
-                    const double nearer = point_C2.norm() * (1.0 - rel) - abs_m - (hi - lo);
-                    return !(hi < nearer);
-                  });
+  const DepthVisibility visible{depth2_m, rays.width(), rays.height(), rays.model().wraps_horizontally(),
+                                static_cast<float>(options.occlusion_rel),
+                                static_cast<float>(options.occlusion_abs_m)};
+  if (IsPanorama(rays)) {
+    PanoramaFlowCore(rays, depth1_m, motion,
+                     [&](int, float, const Eigen::Vector3f&, float u2, float v2, float range2) {
+                       return visible(u2, v2, range2);
+                     },
+                     out);
+    return;
+  }
+  FlowCore(rays, depth1_m, motion,
+           [&](const Eigen::Vector3d&, const Eigen::Vector3d& point_C2, const Eigen::Vector2d& uv2) {
+             return visible(static_cast<float>(uv2.x()), static_cast<float>(uv2.y()),
+                            static_cast<float>(point_C2.norm()));
+           },
+           out);
 }
 
 vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
@@ -131,19 +257,23 @@ vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
   CheckPose(X_WB1, "X_WB1");
   CheckPose(X_WB2, "X_WB2");
   const Motion motion(rays, X_WB1, X_WB2);
-  return FlowCore(rays, depth1_m, motion,
-                  [&](const Eigen::Vector3d& point_C1, const Eigen::Vector3d& point_C2,
-                      const Eigen::Vector2d&) {
-                    const Eigen::Vector3d p_W = motion.p_WC1 + motion.R_WC1 * point_C1;
-                    const double range2 = point_C2.norm();
-                    // Stop short of the surface itself: Embree's float hit point
-                    // lies within ~1e-6 relative of it; 1e-4 m + 1e-4 range spares
-                    // the surface but not an occluder in front.
-                    const double stop = range2 - (1e-4 + 1e-4 * range2);
-                    if (!(stop > 0.0)) return true;
-                    const Eigen::Vector3d end = motion.p_WC2 + (p_W - motion.p_WC2) * (stop / range2);
-                    return !scene.SegmentBlocked(motion.p_WC2, end);
-                  });
+  const RayVisibility visible{scene, motion};
+  vision::PixelFlow out;
+  if (IsPanorama(rays)) {
+    PanoramaFlowCore(rays, depth1_m, motion,
+                     [&](int i, float range1, const Eigen::Vector3f&, float, float, float) {
+                       const Eigen::Vector3d point_C1 = rays.ray_C(i).cast<double>() * double(range1);
+                       return visible(point_C1, (motion.R_C2C1 * point_C1 + motion.p_C2C1_C2).norm());
+                     },
+                     out);
+    return out;
+  }
+  FlowCore(rays, depth1_m, motion,
+           [&](const Eigen::Vector3d& point_C1, const Eigen::Vector3d& point_C2, const Eigen::Vector2d&) {
+             return visible(point_C1, point_C2.norm());
+           },
+           out);
+  return out;
 }
 
 cv::Mat AnalyticAngularFlow(const RayTable& rays, const cv::Mat& depth_m,

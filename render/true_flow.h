@@ -5,6 +5,8 @@
 /// flow of a body velocity (vision/motion_field.h, the one implementation).
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
@@ -38,11 +40,48 @@ vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
                                   const Eigen::Isometry3d& X_WB1, const Eigen::Isometry3d& X_WB2,
                                   const cv::Mat& depth2_m, const TrueFlowOptions& options = {});
 
+/// The same into `out`, reusing its images when they have the right size and
+/// type (every pixel is written). For equirect and cylinder cameras the
+/// projection runs in float with Atan2Fast on angle differences (see
+/// docs/rendering.md; ~1e-7 relative of the motion); other models use
+/// CameraModel::RayToPixel in double.
+void ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m, const Eigen::Isometry3d& X_WB1,
+                     const Eigen::Isometry3d& X_WB2, const cv::Mat& depth2_m, vision::PixelFlow& out,
+                     const TrueFlowOptions& options = {});
+
 /// As above, but occlusion in frame 2 is decided exactly by casting the segment
 /// from camera 2 to the point against the scene (no depth image of frame 2).
 vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
                                   const Eigen::Isometry3d& X_WB1, const Eigen::Isometry3d& X_WB2,
                                   const Scene& scene);
+
+/// atan2(y, x) in float, |error| < 3.5e-7 rad (a minimax polynomial on [0, 1]
+/// and octant folding; exact 0 for y = 0, x > 0; atan2(0, 0) = 0). For the
+/// panoramic true flow; tested against std::atan2.
+inline float Atan2Fast(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float hi = std::max(ax, ay), lo = std::min(ax, ay);
+  const float a = hi > 0.0f ? lo / hi : 0.0f;  // [0, 1]
+  // atan on [0, 1]: SLEEF's single-precision minimax polynomial (xatanf),
+  // |error| < 1.1e-7 rad.
+  const float t = a * a;
+  float u = 0.00282363896258175373077393f;
+  u = u * t - 0.0159569028764963150024414f;
+  u = u * t + 0.0425049886107444763183594f;
+  u = u * t - 0.0748900920152664184570312f;
+  u = u * t + 0.106347933411598205566406f;
+  u = u * t - 0.142027363181114196777344f;
+  u = u * t + 0.199926957488059997558594f;
+  u = u * t - 0.333331018686294555664062f;
+  float angle = a + a * (t * u);
+  // pi/2 and pi as float plus their rounding errors (Cody-Waite), so the
+  // constants add no error of their own.
+  constexpr float kHalfPiHi = 1.57079637050628662109f, kHalfPiLo = -4.37113900018624283e-8f;
+  constexpr float kPiHi = 3.14159274101257324219f, kPiLo = -8.74227800037248566e-8f;
+  if (ay > ax) angle = (kHalfPiHi - angle) + kHalfPiLo;
+  if (x < 0.0f) angle = (kPiHi - angle) + kPiLo;
+  return y < 0.0f ? -angle : angle;
+}
 
 /// Analytic angular flow dg/dt (rad/s) of each pixel's ray in the body frame B,
 /// for a body with velocity v_WB_B (m/s) and angular velocity w_WB_B (rad/s),

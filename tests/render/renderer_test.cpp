@@ -226,6 +226,30 @@ TEST(Renderer, IdenticalBitsAcrossThreadCounts) {
   EXPECT_EQ(cv::norm(one.textured, two.textured, cv::NORM_INF), 0.0);
 }
 
+// Rendering into a reused frame (filled with garbage first, including the
+// pixels outside a fisheye's circle) gives the bits of a fresh Render.
+TEST(Renderer, IntoReusedFrameEqualsFresh) {
+  const Scene scene = RoomScene();
+  for (const std::string spec : {"equirect:96x48", "fisheye:64x64:200:equisolid"}) {
+    const Renderer renderer(scene, vision::CameraRig{vision::CameraModel::Parse(spec)});
+    const Eigen::Isometry3d X_WB = BodyPose({0.2, 0.1, 1.2}, 0.7, 0.05, 0.0);
+    const RenderedFrame fresh = renderer.Render(X_WB);
+    const cv::Size size = fresh.grey.size();
+    RenderedFrame reused{cv::Mat(size, CV_8UC3, cv::Scalar(1, 2, 3)), cv::Mat(size, CV_8UC1, cv::Scalar(4)),
+                         cv::Mat(size, CV_32FC1, cv::Scalar(5.0f)), cv::Mat(size, CV_8UC1, cv::Scalar(6))};
+    const std::uint8_t* before = reused.bgr.data;
+    renderer.Render(X_WB, reused);
+    EXPECT_EQ(reused.bgr.data, before) << "buffers of the right size are reused";
+    EXPECT_EQ(cv::norm(fresh.bgr, reused.bgr, cv::NORM_INF), 0.0) << spec;
+    EXPECT_EQ(cv::norm(fresh.grey, reused.grey, cv::NORM_INF), 0.0) << spec;
+    EXPECT_EQ(std::memcmp(fresh.depth_m.data, reused.depth_m.data, fresh.depth_m.total() * 4), 0) << spec;
+    EXPECT_EQ(cv::norm(fresh.textured, reused.textured, cv::NORM_INF), 0.0) << spec;
+    cv::Mat depth(size, CV_32FC1, cv::Scalar(5.0f));
+    renderer.RenderDepth(X_WB, depth);
+    EXPECT_EQ(std::memcmp(fresh.depth_m.data, depth.data, depth.total() * 4), 0) << spec;
+  }
+}
+
 // BoB's roll test: yawing by one column's angle (2 pi / W) shifts an equirect
 // panorama by exactly one column to the right.
 TEST(Renderer, YawByOneColumnRollsThePanorama) {

@@ -206,6 +206,42 @@ TEST(Scene, IntersectManyMatchesIntersect) {
   }
 }
 
+// The structure-of-arrays packet of the renderer against single rays, from one
+// origin, with a partly filled last packet (lanes >= n stay misses).
+TEST(Scene, IntersectPacketMatchesIntersect) {
+  const Scene scene = RoomScene();
+  const auto dirs = RandomDirections(40, 11);
+  const Eigen::Vector3f origin(0.5f, -0.3f, 1.2f);
+  for (std::size_t start = 0; start < dirs.size(); start += 16) {
+    const int n = static_cast<int>(std::min<std::size_t>(16, dirs.size() - start));
+    RayPacket16 rays;
+    for (int k = 0; k < n; ++k) {
+      rays.dir_x[k] = dirs[start + k].x();
+      rays.dir_y[k] = dirs[start + k].y();
+      rays.dir_z[k] = dirs[start + k].z();
+    }
+    HitPacket16 hits;
+    scene.IntersectPacket(origin, rays, n, hits);
+    for (int k = 0; k < 16; ++k) {
+      if (k >= n) {
+        EXPECT_EQ(hits.mesh[k], HitPacket16::kNoHit) << "unused lane " << k;
+        continue;
+      }
+      const auto ref = scene.Intersect(origin.cast<double>(), dirs[start + k].cast<double>());
+      ASSERT_EQ(ref.has_value(), hits.mesh[k] != HitPacket16::kNoHit) << start + k;
+      if (!ref) {
+        EXPECT_EQ(hits.range_m[k], std::numeric_limits<float>::infinity());
+        continue;
+      }
+      EXPECT_EQ(ref->range_m, hits.range_m[k]);
+      EXPECT_EQ(ref->mesh, hits.mesh[k]);
+      EXPECT_EQ(ref->triangle, hits.triangle[k]);
+      EXPECT_EQ(ref->bary_u, hits.bary_u[k]);
+      EXPECT_EQ(ref->bary_v, hits.bary_v[k]);
+    }
+  }
+}
+
 TEST(Scene, QueriesAreThreadSafeAndDeterministic) {
   const Scene scene = RoomScene();
   const auto dirs = RandomDirections(80, 1);

@@ -137,5 +137,27 @@ TEST(MipTexture, GreyFastPathMatchesThreeChannelPath) {
   }
 }
 
+// The batch sampler the renderer uses gives Sample's bits lane by lane.
+TEST(MipTexture, SampleGreyMatchesSample) {
+  cv::Mat grey(64, 48, CV_32FC1);
+  for (int r = 0; r < grey.rows; ++r) {
+    for (int c = 0; c < grey.cols; ++c) grey.at<float>(r, c) = static_cast<float>((r * 13 + c * 29) % 89) / 88.0f;
+  }
+  const MipTexture tex = MipTexture::FromFloat(grey);
+  std::vector<float> s, t, footprint;
+  for (int k = 0; k < 200; ++k) {
+    s.push_back(-2.3f + 0.0371f * k);
+    t.push_back(1.7f - 0.0213f * k);
+    footprint.push_back(k % 9 == 0 ? 0.0f : 0.25f * static_cast<float>(k % 40));
+  }
+  std::vector<float> out(s.size());
+  tex.SampleGrey(s.data(), t.data(), footprint.data(), static_cast<int>(s.size()), out.data());
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    EXPECT_EQ(out[k], tex.Sample(s[k], t[k], footprint[k])[0]) << k;
+  }
+  const MipTexture colour = MipTexture::FromFloat(cv::Mat(4, 4, CV_32FC3, cv::Scalar(0.5, 0.5, 0.5)));
+  EXPECT_THROW(colour.SampleGrey(s.data(), t.data(), footprint.data(), 1, out.data()), std::logic_error);
+}
+
 }  // namespace
 }  // namespace wallflow::render

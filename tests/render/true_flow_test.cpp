@@ -232,6 +232,53 @@ TEST(TrueFlow, AnalyticAngularFlowUsesTheSharedMotionField) {
   }
 }
 
+// The panoramic flow's float atan2 against libm's in double, in all octants,
+// near the axes and diagonals, and at tiny and huge magnitudes. 3.5e-7 rad:
+// the polynomial's 1.1e-7, the rounding of the ratio (6e-8 rad) and of the
+// folded result near pi (half an ulp of 3.1, 1.2e-7), with a little margin;
+// 6e-5 px at 1024 columns.
+TEST(TrueFlow, Atan2FastMatchesStdAtan2) {
+  constexpr double kTol = 3.5e-7;
+  double worst = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    const double angle = -3.14159265358979 + k * (2 * 3.14159265358979 / 20000.0);
+    for (const double scale : {1e-20, 1e-3, 1.0, 7.5, 1e5}) {
+      const float y = static_cast<float>(scale * std::sin(angle)), x = static_cast<float>(scale * std::cos(angle));
+      const double err = std::abs(Atan2Fast(y, x) - std::atan2(double(y), double(x)));
+      worst = std::max(worst, err);
+      ASSERT_LT(err, kTol) << "y " << y << " x " << x;
+    }
+  }
+  for (const float y : {0.0f, 1e-30f, -1e-30f, 1.0f, -1.0f}) {
+    for (const float x : {0.0f, 1e-30f, -1e-30f, 1.0f, -1.0f}) {
+      if (x == 0.0f && y == 0.0f) continue;
+      EXPECT_LT(std::abs(Atan2Fast(y, x) - std::atan2(double(y), double(x))), kTol) << y << " " << x;
+    }
+  }
+  EXPECT_EQ(Atan2Fast(0.0f, 2.0f), 0.0f);
+  EXPECT_EQ(Atan2Fast(0.0f, 0.0f), 0.0f);
+  RecordProperty("atan2_fast_max_error_rad", std::to_string(worst));
+}
+
+// Writing into a reused PixelFlow (filled with garbage first) gives the bits
+// of a fresh one, for a panorama and a fisheye.
+TEST(TrueFlow, IntoReusedOutputEqualsFresh) {
+  const Scene scene(Room(), Flat());
+  for (const std::string spec : {"equirect:64x32", "cylinder:64x24:60", "fisheye:48x48:200:equidistant"}) {
+    const Renderer renderer(scene, vision::CameraRig{vision::CameraModel::Parse(spec)});
+    const Eigen::Isometry3d X1 = BodyPose({0.5, 0.2, 1.2}, 0.3), X2 = BodyPose({0.7, 0.1, 1.25}, 0.4);
+    const cv::Mat d1 = renderer.RenderDepth(X1), d2 = renderer.RenderDepth(X2);
+    const vision::PixelFlow fresh = ComputeTrueFlow(renderer.rays(), d1, X1, X2, d2);
+    vision::PixelFlow reused;
+    reused.flow_px_per_frame = cv::Mat(d1.size(), CV_32FC2, cv::Scalar(7.0f, -3.0f));
+    reused.valid = cv::Mat(d1.size(), CV_8UC1, cv::Scalar(99));
+    ComputeTrueFlow(renderer.rays(), d1, X1, X2, d2, reused);
+    EXPECT_EQ(cv::norm(fresh.flow_px_per_frame, reused.flow_px_per_frame, cv::NORM_INF), 0.0) << spec;
+    EXPECT_EQ(cv::norm(fresh.valid, reused.valid, cv::NORM_INF), 0.0) << spec;
+    EXPECT_GT(cv::countNonZero(fresh.valid), 0) << spec;
+  }
+}
+
 TEST(TrueFlow, RejectsMismatchedDepth) {
   const Scene scene(Room(), Flat());
   const Renderer renderer(scene, vision::CameraRig{vision::CameraModel::Parse("equirect:64x32")});
