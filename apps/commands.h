@@ -13,5 +13,6 @@ void AddQCurveCommand(CLI::App& app);
 void AddSenseCommand(CLI::App& app);
 void AddFlowCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
+void AddBenchCommand(CLI::App& app);
 
 }  // namespace wallflow::apps

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   wallflow::apps::AddSenseCommand(app);
   wallflow::apps::AddFlowCommand(app);
   wallflow::apps::AddRenderCommand(app);
+  wallflow::apps::AddBenchCommand(app);
 
   try {
     std::vector<std::string> args(argv + 1, argv + argc);

@@ -224,6 +224,14 @@ cv::Mat DrawTimeSeries(const std::vector<double>& t_s,
                        const std::vector<std::string>& labels,
                        const std::vector<std::pair<double, std::string>>& reference_lines,
                        const std::string& y_label, const std::string& title) {
+  return DrawLinePlot(t_s, series, labels, reference_lines, "t (s)", y_label, title);
+}
+
+cv::Mat DrawLinePlot(const std::vector<double>& t_s, const std::vector<std::vector<double>>& series,
+                     const std::vector<std::string>& labels,
+                     const std::vector<std::pair<double, std::string>>& reference_lines,
+                     const std::string& x_label, const std::string& y_label,
+                     const std::string& title) {
   constexpr int kW = 900, kH = 360, kL = 70, kR = 30, kT = 45, kB = 50;
   cv::Mat img(kH, kW, CV_8UC3, kWhite);
   const double t0 = t_s.empty() ? 0.0 : t_s.front();
@@ -258,20 +266,30 @@ cv::Mat DrawTimeSeries(const std::vector<double>& t_s,
     Text(img, r.second, px(t0, r.first) + cv::Point(6, -5), 0.4, kRed);
   }
   const cv::Scalar colours[] = {kBlue, kGreen, kOrange, cv::Scalar(150, 0, 150), kGrey};
+  int legend_w = 190;  // the legend's text column, widened to its longest label
+  for (const auto& label : labels) {
+    int baseline = 0;
+    legend_w = std::max(legend_w, cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.45, 1,
+                                                  &baseline).width + 8);
+  }
   for (std::size_t c = 0; c < series.size(); ++c) {
     std::vector<cv::Point> pts;
     for (std::size_t i = 0; i < t_s.size() && i < series[c].size(); ++i) {
       if (std::isfinite(series[c][i])) pts.push_back(px(t_s[i], series[c][i]));
     }
     cv::polylines(img, pts, false, colours[c % 5], 1, cv::LINE_AA);
+    if (pts.size() <= 20) {
+      for (const auto& p : pts) cv::circle(img, p, 3, colours[c % 5], cv::FILLED, cv::LINE_AA);
+    }
     if (c < labels.size()) {
       const int y = kT + 16 + 16 * static_cast<int>(c);
-      cv::line(img, {kW - kR - 220, y - 5}, {kW - kR - 195, y - 5}, colours[c % 5], 2);
-      Text(img, labels[c], {kW - kR - 190, y}, 0.45);
+      cv::line(img, {kW - kR - legend_w - 30, y - 5}, {kW - kR - legend_w - 5, y - 5},
+               colours[c % 5], 2);
+      Text(img, labels[c], {kW - kR - legend_w, y}, 0.45);
     }
   }
   Text(img, title, {kL, 28}, 0.6);
-  Text(img, "t (s)   " + y_label, {kL, kH - 10}, 0.45);
+  Text(img, x_label + "   " + y_label, {kL, kH - 10}, 0.45);
   return img;
 }
 

@@ -52,6 +52,14 @@ cv::Mat DrawTimeSeries(const std::vector<double>& t_s,
                        const std::vector<std::pair<double, std::string>>& reference_lines,
                        const std::string& y_label, const std::string& title);
 
+/// The same with any x axis (x values ascending) and its label; each curve's
+/// points are also marked with dots (sweeps have few x values).
+cv::Mat DrawLinePlot(const std::vector<double>& x, const std::vector<std::vector<double>>& series,
+                     const std::vector<std::string>& labels,
+                     const std::vector<std::pair<double, std::string>>& reference_lines,
+                     const std::string& x_label, const std::string& y_label,
+                     const std::string& title);
+
 /// PNG bytes of an image (for WriteFileAtomic). Throws std::runtime_error on failure.
 std::string EncodePng(const cv::Mat& image);
 
