@@ -91,7 +91,13 @@ RayTable::RayTable(const vision::CameraRig& rig) : rig_(rig) {
       packed_angle_[k] = pixel_angle_rad_[i];
     }
   }
+  ray_x_.resize(n);
+  ray_y_.resize(n);
+  ray_z_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
+    ray_x_[i] = rays_C_[i].x();
+    ray_y_[i] = rays_C_[i].y();
+    ray_z_[i] = rays_C_[i].z();
     if (!has_ray_[i]) no_ray_pixels_.push_back(static_cast<int>(i));
   }
 }

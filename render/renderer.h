@@ -75,6 +75,11 @@ class RayTable {
   const float* packed_ray_y() const { return packed_y_.data(); }
   const float* packed_ray_z() const { return packed_z_.data(); }
   const float* packed_pixel_angle() const { return packed_angle_.data(); }
+  /// The rays in C as structure of arrays, row-major by pixel index (zero
+  /// where there is no ray).
+  const float* ray_x() const { return ray_x_.data(); }
+  const float* ray_y() const { return ray_y_.data(); }
+  const float* ray_z() const { return ray_z_.data(); }
   /// Pixels without a ray (outside a fisheye's image circle), ascending.
   std::span<const int> no_ray_pixels() const { return no_ray_pixels_; }
 
@@ -85,6 +90,7 @@ class RayTable {
   std::vector<float> pixel_angle_rad_;
   std::vector<int> tile_begin_;
   std::vector<int> tile_pixels_;
+  std::vector<float> ray_x_, ray_y_, ray_z_;
   std::vector<int> packed_begin_;
   std::vector<float> packed_x_, packed_y_, packed_z_, packed_angle_;
   std::vector<int> no_ray_pixels_;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "vision/motion_field.h"
 
@@ -92,66 +93,116 @@ void FlowCore(const RayTable& rays, const cv::Mat& depth1_m, const Motion& motio
 
 namespace {
 
+/// What the panoramic projection needs, per camera pair.
+struct PanoramaParams {
+  Eigen::Matrix3f R;   ///< R_C2C1.
+  Eigen::Vector3f p;   ///< p_C2C1_C2.
+  float fw, fh;        ///< Image width and height, pixels.
+  float u_per_rad, v_per_rad;
+  float focal;         ///< Cylinder: v = H/2 - focal tan(beta).
+};
+
+/// One image row of the panoramic projection, branch-free so that the compiler
+/// vectorises it (render/ builds with -fno-math-errno -fno-trapping-math): per
+/// pixel c, the flow (du, dv), the image point (u2, v2) in camera 2 wrapped into
+/// the image, the range from camera 2, and ok = 1 where the point projects
+/// (finite depth; the cylinder: inside its band).
+template <bool kEquirect>
+void ProjectRow(const PanoramaParams& q, const float* __restrict rx, const float* __restrict ry,
+                const float* __restrict rz, const float* __restrict depth1, int w, float centre_v,
+                float* __restrict du_out, float* __restrict dv_out, float* __restrict u2_out,
+                float* __restrict v2_out, float* __restrict range2_out, float* __restrict ok_out) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  constexpr float kTiny = std::numeric_limits<float>::min();
+  // Everything in locals: the loop body then reads only the row arrays.
+  const float r00 = q.R(0, 0), r01 = q.R(0, 1), r02 = q.R(0, 2);
+  const float r10 = q.R(1, 0), r11 = q.R(1, 1), r12 = q.R(1, 2);
+  const float r20 = q.R(2, 0), r21 = q.R(2, 1), r22 = q.R(2, 2);
+  const float px = q.p.x(), py = q.p.y(), pz = q.p.z();
+  const float fw = q.fw, fh = q.fh, u_per_rad = q.u_per_rad, v_per_rad = q.v_per_rad, focal = q.focal;
+  for (int c = 0; c < w; ++c) {
+    const float d = depth1[c];
+    const float x = rx[c], y = ry[c], z = rz[c];
+    const float x1 = x * d, y1 = y * d, z1 = z * d;
+    const float x2 = r00 * x1 + r01 * y1 + r02 * z1 + px;
+    const float y2 = r10 * x1 + r11 * y1 + r12 * z1 + py;
+    const float z2 = r20 * x1 + r21 * y1 + r22 * z1 + pz;
+    const float rho2 = std::sqrt(x2 * x2 + y2 * y2);
+    const float range2 = std::sqrt(rho2 * rho2 + z2 * z2);
+    // Azimuth grows to the image's left: du = -(W / 2 pi) d(alpha), in
+    // (-W/2, W/2] from atan2, folded into [-W/2, W/2).
+    float du = -u_per_rad * Atan2Fast(x * y2 - y * x2, x * x2 + y * y2);
+    const float du_folded = du - fw;
+    du = du >= 0.5f * fw ? du_folded : du;
+    float dv, v2, ok;
+    if constexpr (kEquirect) {
+      const float rho1 = std::sqrt(x * x + y * y);
+      dv = -v_per_rad * Atan2Fast(z2 * rho1 - z * rho2, rho1 * rho2 + z * z2);
+      v2 = centre_v + dv;
+      ok = (d < kInf && range2 > 0.0f) ? 1.0f : 0.0f;
+    } else {
+      v2 = 0.5f * fh - focal * z2 / std::max(rho2, kTiny);
+      dv = v2 - centre_v;
+      ok = (d < kInf && rho2 > 0.0f && v2 >= 0.0f && v2 <= fh) ? 1.0f : 0.0f;
+    }
+    float u2 = static_cast<float>(c) + 0.5f + du;
+    const float u2_up = u2 + fw;
+    u2 = u2 < 0.0f ? u2_up : u2;
+    const float u2_down = u2 - fw;
+    u2 = u2 >= fw ? u2_down : u2;
+    du_out[c] = du;
+    dv_out[c] = dv;
+    u2_out[c] = u2;
+    v2_out[c] = v2;
+    range2_out[c] = range2;
+    ok_out[c] = ok;
+  }
+}
+
 /// Equirect and cylinder (the panoramas): the projection into camera 2 in float,
 /// as angle differences from frame 1's ray, so the flow carries rounding of the
-/// motion (~1e-7 relative) rather than of the absolute angle. du from the change
-/// of azimuth, atan2(h1 x h2, h1 . h2) of the horizontal components, falls in
-/// [-W/2, W/2) by construction; dv from the change of elevation (equirect) or
-/// the cylinder's tan(beta) row law. visible(point_C1, point_C2, u2, v2, range2)
-/// decides occlusion, with (u2, v2) wrapped into the image.
+/// motion (~1e-7 relative) rather than of the absolute angle: du from the change
+/// of azimuth, atan2(h1 x h2, h1 . h2) of the horizontal components; dv from the
+/// change of elevation (equirect) or the cylinder's tan(beta) row law. A row is
+/// projected in one vectorised pass (ProjectRow), then
+/// visible(pixel, range1, u2, v2, range2) decides occlusion pixel by pixel.
 template <typename Visible>
 void PanoramaFlowCore(const RayTable& rays, const cv::Mat& depth1_m, const Motion& motion,
                       const Visible& visible, vision::PixelFlow& out) {
   const int w = rays.width(), h = rays.height();
   PrepareOutput(rays, out);
   const bool equirect = rays.model().projection() == vision::Projection::kEquirect;
-  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
-  const float u_per_rad = static_cast<float>(w / (2.0 * 3.14159265358979323846));
-  const float v_per_rad = static_cast<float>(h / 3.14159265358979323846);
+  PanoramaParams q;
+  q.R = motion.R_C2C1.cast<float>();
+  q.p = motion.p_C2C1_C2.cast<float>();
+  q.fw = static_cast<float>(w);
+  q.fh = static_cast<float>(h);
+  q.u_per_rad = static_cast<float>(w / (2.0 * 3.14159265358979323846));
+  q.v_per_rad = static_cast<float>(h / 3.14159265358979323846);
   // Cylinder: v = H/2 - f tan(beta), f = (H/2) / tan(VFOV/2).
-  const float focal = equirect ? 0.0f : static_cast<float>(0.5 * h / std::tan(0.5 * rays.model().fov_rad()));
-  const Eigen::Matrix3f R = motion.R_C2C1.cast<float>();
-  const Eigen::Vector3f p = motion.p_C2C1_C2.cast<float>();
+  q.focal = equirect ? 0.0f : static_cast<float>(0.5 * h / std::tan(0.5 * rays.model().fov_rad()));
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& range) {
+    std::vector<float> scratch(6 * static_cast<std::size_t>(w));
+    float* du = scratch.data();
+    float* dv = du + w;
+    float* u2 = dv + w;
+    float* v2 = u2 + w;
+    float* range2 = v2 + w;
+    float* ok = range2 + w;
     for (int r = range.begin(); r != range.end(); ++r) {
       const float* d1 = depth1_m.ptr<float>(r);
+      const std::size_t row = static_cast<std::size_t>(r) * w;
+      const float centre_v = static_cast<float>(r) + 0.5f;
+      const float *rx = rays.ray_x() + row, *ry = rays.ray_y() + row, *rz = rays.ray_z() + row;
+      if (equirect) ProjectRow<true>(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
+      else ProjectRow<false>(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
       cv::Vec2f* flow = out.flow_px_per_frame.ptr<cv::Vec2f>(r);
       std::uint8_t* valid = out.valid.ptr<std::uint8_t>(r);
-      const float centre_v = static_cast<float>(r) + 0.5f;
       for (int c = 0; c < w; ++c) {
-        flow[c] = cv::Vec2f(0.0f, 0.0f);
-        valid[c] = 0;
         const int i = r * w + c;
-        const float range1 = d1[c];
-        if (!rays.has_ray(i) || !(range1 < std::numeric_limits<float>::infinity())) continue;
-        const Eigen::Vector3f& ray = rays.ray_C(i);
-        const float x1 = ray.x() * range1, y1 = ray.y() * range1, z1 = ray.z() * range1;
-        const float x2 = R(0, 0) * x1 + R(0, 1) * y1 + R(0, 2) * z1 + p.x();
-        const float y2 = R(1, 0) * x1 + R(1, 1) * y1 + R(1, 2) * z1 + p.y();
-        const float z2 = R(2, 0) * x1 + R(2, 1) * y1 + R(2, 2) * z1 + p.z();
-        const float rho2 = std::sqrt(x2 * x2 + y2 * y2);
-        const float range2 = std::sqrt(rho2 * rho2 + z2 * z2);
-        if (!(range2 > 0.0f)) continue;
-        // Azimuth grows to the image's left: du = -(W / 2 pi) d(alpha).
-        float du = -u_per_rad * Atan2Fast(ray.x() * y2 - ray.y() * x2, ray.x() * x2 + ray.y() * y2);
-        if (du >= 0.5f * fw) du -= fw;
-        float dv, v2;
-        if (equirect) {
-          const float rho1 = std::sqrt(ray.x() * ray.x() + ray.y() * ray.y());
-          dv = -v_per_rad * Atan2Fast(z2 * rho1 - ray.z() * rho2, rho1 * rho2 + ray.z() * z2);
-          v2 = centre_v + dv;
-        } else {
-          if (!(rho2 > 0.0f)) continue;
-          v2 = 0.5f * fh - focal * z2 / rho2;
-          if (v2 < 0.0f || v2 > fh) continue;
-          dv = v2 - centre_v;
-        }
-        float u2 = static_cast<float>(c) + 0.5f + du;
-        if (u2 < 0.0f) u2 += fw;
-        if (u2 >= fw) u2 -= fw;
-        if (!visible(i, range1, Eigen::Vector3f(x2, y2, z2), u2, v2, range2)) continue;
-        flow[c] = cv::Vec2f(du, dv);
-        valid[c] = 255;
+        const bool shown = ok[c] != 0.0f && rays.has_ray(i) && visible(i, d1[c], u2[c], v2[c], range2[c]);
+        flow[c] = shown ? cv::Vec2f(du[c], dv[c]) : cv::Vec2f(0.0f, 0.0f);
+        valid[c] = shown ? 255 : 0;
       }
     }
   });
@@ -236,7 +287,7 @@ void ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m, const Eigen:
                                 static_cast<float>(options.occlusion_abs_m)};
   if (IsPanorama(rays)) {
     PanoramaFlowCore(rays, depth1_m, motion,
-                     [&](int, float, const Eigen::Vector3f&, float u2, float v2, float range2) {
+                     [&](int, float, float u2, float v2, float range2) {
                        return visible(u2, v2, range2);
                      },
                      out);
@@ -261,7 +312,7 @@ vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
   vision::PixelFlow out;
   if (IsPanorama(rays)) {
     PanoramaFlowCore(rays, depth1_m, motion,
-                     [&](int i, float range1, const Eigen::Vector3f&, float, float, float) {
+                     [&](int i, float range1, float, float, float) {
                        const Eigen::Vector3d point_C1 = rays.ray_C(i).cast<double>() * double(range1);
                        return visible(point_C1, (motion.R_C2C1 * point_C1 + motion.p_C2C1_C2).norm());
                      },

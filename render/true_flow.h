@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
@@ -61,7 +62,9 @@ vision::PixelFlow ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m,
 inline float Atan2Fast(float y, float x) {
   const float ax = std::abs(x), ay = std::abs(y);
   const float hi = std::max(ax, ay), lo = std::min(ax, ay);
-  const float a = hi > 0.0f ? lo / hi : 0.0f;  // [0, 1]
+  // Branch-free (selects only), so that loops calling it vectorise; lo = 0
+  // whenever hi = 0.
+  const float a = lo / std::max(hi, std::numeric_limits<float>::min());  // [0, 1]
   // atan on [0, 1]: SLEEF's single-precision minimax polynomial (xatanf),
   // |error| < 1.1e-7 rad.
   const float t = a * a;
@@ -78,8 +81,10 @@ inline float Atan2Fast(float y, float x) {
   // constants add no error of their own.
   constexpr float kHalfPiHi = 1.57079637050628662109f, kHalfPiLo = -4.37113900018624283e-8f;
   constexpr float kPiHi = 3.14159274101257324219f, kPiLo = -8.74227800037248566e-8f;
-  if (ay > ax) angle = (kHalfPiHi - angle) + kHalfPiLo;
-  if (x < 0.0f) angle = (kPiHi - angle) + kPiLo;
+  const float steep = (kHalfPiHi - angle) + kHalfPiLo;
+  angle = ay > ax ? steep : angle;
+  const float back = (kPiHi - angle) + kPiLo;
+  angle = x < 0.0f ? back : angle;
   return y < 0.0f ? -angle : angle;
 }
 
