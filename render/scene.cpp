@@ -236,22 +236,14 @@ std::optional<Hit> Scene::Intersect(const Eigen::Vector3d& origin_W, const Eigen
 
 namespace {
 
-/// Casts up to 16 rays as one packet. org/dir are per-lane; lanes >= n are
-/// masked off. Results land in rh.
-void CastPacket16(RTCScene scene, const Eigen::Vector3f* origins, bool shared_origin,
-                  const Eigen::Vector3f* dirs, std::size_t n, RTCRayHit16& rh) {
+/// Sets a packet's per-ray constants (lanes >= n masked off) and casts it:
+/// the caller has filled rh.ray.org_* and rh.ray.dir_* for the lanes < n.
+/// Branch-free lane loop, so the compiler vectorises it.
+void Intersect16(RTCScene scene, std::size_t n, RTCRayHit16& rh) {
   alignas(64) int valid[16];
   for (std::size_t k = 0; k < 16; ++k) {
     const bool on = k < n;
-    valid[k] = on ? -1 : 0;
-    const Eigen::Vector3f& o = shared_origin ? origins[0] : origins[on ? k : 0];
-    const Eigen::Vector3f& d = dirs[on ? k : 0];
-    rh.ray.org_x[k] = o.x();
-    rh.ray.org_y[k] = o.y();
-    rh.ray.org_z[k] = o.z();
-    rh.ray.dir_x[k] = d.x();
-    rh.ray.dir_y[k] = d.y();
-    rh.ray.dir_z[k] = d.z();
+    valid[k] = -static_cast<int>(on);
     rh.ray.tnear[k] = 0.0f;
     rh.ray.tfar[k] = on ? std::numeric_limits<float>::max() : -1.0f;
     rh.ray.time[k] = 0.0f;
@@ -266,6 +258,24 @@ void CastPacket16(RTCScene scene, const Eigen::Vector3f* origins, bool shared_or
   // Coherent: the rays of one packet come from one origin or one image tile.
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcIntersect16(valid, scene, &ctx, &rh);
+}
+
+/// Casts up to 16 rays as one packet. org/dir are per-lane; lanes >= n are
+/// masked off. Results land in rh.
+void CastPacket16(RTCScene scene, const Eigen::Vector3f* origins, bool shared_origin,
+                  const Eigen::Vector3f* dirs, std::size_t n, RTCRayHit16& rh) {
+  for (std::size_t k = 0; k < 16; ++k) {
+    const bool on = k < n;
+    const Eigen::Vector3f& o = shared_origin ? origins[0] : origins[on ? k : 0];
+    const Eigen::Vector3f& d = dirs[on ? k : 0];
+    rh.ray.org_x[k] = o.x();
+    rh.ray.org_y[k] = o.y();
+    rh.ray.org_z[k] = o.z();
+    rh.ray.dir_x[k] = d.x();
+    rh.ray.dir_y[k] = d.y();
+    rh.ray.dir_z[k] = d.z();
+  }
+  Intersect16(scene, n, rh);
 }
 
 }  // namespace
@@ -320,31 +330,18 @@ void Scene::IntersectMany(std::span<const Eigen::Vector3f> origins_W,
 void Scene::IntersectPacket(const Eigen::Vector3f& origin_W, const RayPacket16& rays, int n,
                             HitPacket16& hits) const {
   alignas(64) RTCRayHit16 rh;
-  alignas(64) int valid[16];
-  // Branch-free lane loops over whole arrays, so that the compiler vectorises
-  // them (lanes >= n are masked off by `valid`; their directions are ignored).
+  // Whole-array lane loops (vectorised): lanes >= n are masked off by
+  // Intersect16, so their directions are ignored.
   const float ox = origin_W.x(), oy = origin_W.y(), oz = origin_W.z();
   for (int k = 0; k < 16; ++k) {
-    valid[k] = -static_cast<int>(k < n);
     rh.ray.org_x[k] = ox;
     rh.ray.org_y[k] = oy;
     rh.ray.org_z[k] = oz;
     rh.ray.dir_x[k] = rays.dir_x[k];
     rh.ray.dir_y[k] = rays.dir_y[k];
     rh.ray.dir_z[k] = rays.dir_z[k];
-    rh.ray.tnear[k] = 0.0f;
-    rh.ray.tfar[k] = std::numeric_limits<float>::max();
-    rh.ray.time[k] = 0.0f;
-    rh.ray.mask[k] = 0xFFFFFFFFu;
-    rh.ray.id[k] = static_cast<unsigned>(k);
-    rh.ray.flags[k] = 0;
-    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
   }
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  rtcIntersect16(valid, impl_->scene, &ctx, &rh);
+  Intersect16(impl_->scene, static_cast<std::size_t>(n), rh);
   static_assert(HitPacket16::kNoHit == RTC_INVALID_GEOMETRY_ID);
   for (int k = 0; k < 16; ++k) {
     hits.range_m[k] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar[k] : kInf;
