@@ -16,6 +16,7 @@ for threads in 1 2; do
       2>&1 | grep CYCLES
   done
 done
-"$build/bin/render_bench" --benchmark_filter='^BM_(RawEmbree|Render|FrameAndFlow)/width:512' \
+# wallflow in the same session: CPU time is the whole process's (both threads).
+"$build/bin/render_bench" --benchmark_filter='^BM_(RawEmbree|Render|RenderInto|FrameAndFlow|FrameAndFlowInto)/width:512/' \
   --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 rm -rf "$out"
