@@ -79,12 +79,32 @@ control::PlaneSide ParseSide(const std::string& text) {
 }
 
 void RunSim3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
-  RejectGiven(sub,
-              {"--height", "--bearings", "--max-yaw-rate", "--camera", "--flow", "--flow-threads",
-               "--image-noise", "--gyro-noise", "--gyro-bias", "--missing-flow", "--video"},
-              "3d", "2D or rendered-sensor option; see --altitude, --sphere-grid, --max-pitch");
+  RejectGiven(sub, {"--height", "--bearings", "--max-yaw-rate", "--missing-flow", "--video"}, "3d",
+              "2D option; see --altitude, --sphere-grid, --max-pitch");
   loop::Sim3DConfig c;
   std::string v;
+  c.sensor = Given(sub, "--sensor", &v) ? v : "ideal";
+  const std::vector<std::string> rendered_only = {"--camera",      "--flow",       "--flow-threads",
+                                                  "--image-noise", "--gyro-noise", "--gyro-bias"};
+  if (c.sensor == "rendered") {
+    if (Given(sub, "--camera", &v)) c.camera = v;
+    if (Given(sub, "--flow", &v)) c.flow_method = v;
+    if (Given(sub, "--flow-threads", &v)) {
+      c.flow_threads = static_cast<int>(ParseCount(v, "--flow-threads", false));
+    }
+    if (Given(sub, "--image-noise", &v)) c.image_noise_grey_levels = loop::ParseFinite(v, "--image-noise");
+    if (Given(sub, "--gyro-noise", &v)) c.gyro_noise_rad_per_s = loop::ParseFinite(v, "--gyro-noise");
+    if (Given(sub, "--gyro-bias", &v)) {
+      const auto b = loop::ParseList(v, "--gyro-bias", 1, 3);
+      if (b.size() == 2) {
+        throw std::invalid_argument("--gyro-bias: expected Z or X,Y,Z (rad/s), got '" + v + "'");
+      }
+      c.gyro_bias_rad_per_s =
+          b.size() == 1 ? Eigen::Vector3d(0, 0, b[0]) : Eigen::Vector3d(b[0], b[1], b[2]);
+    }
+  } else {
+    RejectGiven(sub, rendered_only, "3d --sensor ideal", "a rendered-sensor option");
+  }
   if (Given(sub, "--world", &v)) c.world = v;
   if (Given(sub, "--start", &v)) {
     const auto s = loop::ParseList(v, "--start", 4, 5, 3);
@@ -115,7 +135,6 @@ void RunSim3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
   }
   if (Given(sub, "--radius", &v)) c.radius_m = loop::ParseFinite(v, "--radius");
   c.max_pitch_rad = loop::ParseAngleRad(a.max_pitch, "--max-pitch");
-  c.sensor = Given(sub, "--sensor", &v) ? v : "ideal";
 
   loop::SimRunOptions o;
   if (Given(sub, "--log-every", &v)) {
@@ -191,7 +210,8 @@ std::function<bool()> AddSim3DOptions(CLI::App* sub) {
   auto a = std::make_shared<Controller3DArgs>();
   sub->add_option("--controller", a->controller,
                   "2d: the paper's planar loop (default); 3d: the Section 5 sphere controller on "
-                  "a 3D vehicle (yaw and pitch) with the ideal sphere sensor, in canyon, terrain, "
+                  "a 3D vehicle (yaw and pitch) with the ideal sphere sensor (default with 3d) or "
+                  "--sensor rendered (--camera, default equirect:256x128), in canyon, terrain, "
                   "plane or a 3D scene file. 3D defaults: world canyon, speed 1 m/s, rate 50 Hz, "
                   "steering gain 0.5/s; outputs gain pitch, pitch_rate, altitude columns and a "
                   "side view in map.png")
@@ -203,7 +223,7 @@ std::function<bool()> AddSim3DOptions(CLI::App* sub) {
   sub->add_option("--altitude", a->altitude, "3d: desired ground clearance h (m); mu_r = speed / h")
       ->capture_default_str();
   sub->add_option("--sphere-grid", a->sphere_grid,
-                  "3d: azimuths x elevations of the ideal sphere sensor (azimuths a multiple of 4)")
+                  "3d: azimuths x elevations of the sphere grid (azimuths a multiple of 4)")
       ->capture_default_str();
   sub->add_option("--max-pitch", a->max_pitch, "3d: pitch envelope |pitch| <= this, in (0, pi/2]")
       ->capture_default_str();

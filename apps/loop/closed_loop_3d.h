@@ -1,15 +1,21 @@
 #pragma once
 /// \file
-/// The 3D closed loop on a world: the ideal sphere sensor (apps/loop/
-/// ideal_sphere_sensor.h) in the body frame B and in the pitch frame P, the wall
-/// follower (yaw) and the terrain follower (pitch) of control/terrain_follower.h,
-/// and the 3D vehicle of control/vehicle_3d.h. A library, so tests and the `sim`
-/// command drive it without a process. See docs/paper-3d.md.
+/// The 3D closed loop on a world: a sphere flow sensor (SphereFlowSensor3D: the
+/// ideal one of apps/loop/ideal_sphere_sensor.h, or the rendered one of
+/// apps/loop/rendered_sphere_sensor.h) in the body frame B and in the pitch frame P,
+/// the wall follower (yaw) and the terrain follower (pitch) of
+/// control/terrain_follower.h, and the 3D vehicle of control/vehicle_3d.h. A
+/// library, so tests and the `sim` command drive it without a process. See
+/// docs/paper-3d.md.
 
 #include <Eigen/Core>
 #include <cstddef>
 #include <functional>
+#include <memory>
+#include <random>
 #include <vector>
+
+#include "apps/loop/closed_loop.h"
 
 #include "control/terrain_follower.h"
 #include "control/vehicle_3d.h"
@@ -17,6 +23,44 @@
 #include "render/scene.h"
 
 namespace wallflow::loop {
+
+/// What a 3D flow sensor is told at each step of the loop.
+struct SphereSensorInput3D {
+  Eigen::Matrix3d R_WB = Eigen::Matrix3d::Identity();  ///< body orientation now
+  Eigen::Vector3d p_WB = Eigen::Vector3d::Zero();      ///< body origin now (m)
+  Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();    ///< body velocity in B (m/s)
+  /// The constant body rate (rad/s, in B) that turns the previous step's orientation
+  /// into this one, R_B0B1 = exp([w]x dt) (what an integrating gyro reports); zero at
+  /// the first step.
+  Eigen::Vector3d w_WB_B = Eigen::Vector3d::Zero();
+  double dt_s = 0.02;   ///< the step, > 0
+  bool want_B = true;   ///< the wall law needs the B-frame flow
+  bool want_P = true;   ///< the terrain law needs the P-frame flow
+};
+
+/// The flow sensor of the 3D loop (as FlowSensor2D is the 2D loop's): flow on the
+/// SphereGrid of B (identity R_BS) and of P (control::PitchFrame_R_BP()), vectors
+/// in that frame, rad/s. The ideal sensor measures at the current pose; the rendered
+/// one returns the flow from the previous frame to this one (one step of lag).
+class SphereFlowSensor3D {
+ public:
+  virtual ~SphereFlowSensor3D() = default;
+  /// Measures the grids in.want_B / in.want_P (the others keep their last value);
+  /// any noise is drawn from rng.
+  virtual void Measure(const SphereSensorInput3D& in, std::mt19937_64& rng) = 0;
+  virtual const control::SphereFlow& flow_B() const = 0;
+  virtual const control::SphereFlow& flow_P() const = 0;
+  /// Wall-clock time per stage so far (ms; the control stage is the loop's).
+  const StageTimes& stage_times() const { return times_; }
+  StageTimes& mutable_stage_times() { return times_; }
+
+ protected:
+  StageTimes times_;
+};
+
+/// The constant body rate that turns R_WB0 into R_WB1 over dt_s > 0: log(R_B0B1) / dt.
+Eigen::Vector3d BodyRateBetween(const Eigen::Matrix3d& R_WB0, const Eigen::Matrix3d& R_WB1,
+                                double dt_s);
 
 struct ClosedLoop3DOptions {
   double speed_m_per_s = 1.0;
@@ -51,18 +95,35 @@ struct ClosedLoop3DSample {
   double clearance_m = 0;  ///< distance to the nearest surface (render::Scene::Clearance)
   double altitude_m = 0;   ///< range straight down (world -Z), +inf over nothing
   control::Command3D wall, terrain;
+  /// Of the grid the wall law used (B), and of the terrain law's (P): valid samples.
+  double valid_fraction_B = 0, valid_fraction_P = 0;
 };
 
 struct ClosedLoop3DResult {
   std::vector<ClosedLoop3DSample> samples;  ///< one per step, t = 0 included
   std::size_t collisions = 0;               ///< steps that ended in collision
   double min_clearance_m = 0, mean_clearance_m = 0;
+  StageTimes stage_times;  ///< the sensor's stages and the control stage (ms)
 };
 
-/// Flies from `start` for options.duration_s (commands held over each step). The
-/// noise is drawn from std::mt19937_64(seed): a run is a function of its inputs.
-/// Throws std::invalid_argument on bad options (naming the option).
+/// The ideal sphere sensor in B and P for these options (grid, noise): one cast of
+/// both grids' rays per step when both are wanted. Holds a reference to the scene.
+std::unique_ptr<SphereFlowSensor3D> MakeIdealSphereFlowSensor3D(const render::Scene& scene,
+                                                                const ClosedLoop3DOptions& options);
+
+/// Flies from `start` for options.duration_s (commands held over each step) on the
+/// ideal sphere sensor (MakeIdealSphereFlowSensor3D). The noise is drawn from
+/// std::mt19937_64(seed): a run is a function of its inputs. Throws
+/// std::invalid_argument on bad options (naming the option).
 ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
+                                   const ClosedLoop3DOptions& options,
+                                   const ClosedLoop3DObserver& observer = {});
+
+/// The same loop on any sensor (its grid must be options.n_azimuth x n_elevation;
+/// options' noise fields are the ideal sensor's and are not used here). The
+/// sensor's stage times accumulate over the run.
+ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D& sensor,
+                                   const control::Vehicle3DState& start,
                                    const ClosedLoop3DOptions& options,
                                    const ClosedLoop3DObserver& observer = {});
 

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <cmath>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <memory>
 #include <limits>
 #include <stdexcept>
 
@@ -12,6 +14,8 @@
 #include "apps/loop/plots.h"
 #include "apps/loop/plots_3d.h"
 #include "apps/loop/progress.h"
+#include "apps/loop/rendered_sphere_sensor.h"
+#include "vision/flow_estimator.h"
 #include "control/frames.h"
 #include "render/mesh.h"
 
@@ -62,11 +66,32 @@ Laws3D ResolveLaws3D(Laws3D laws, const worlds::World& world) {
 }
 
 void ValidateSim3DConfig(const Sim3DConfig& c) {
-  if (c.sensor != "ideal") {
-    throw std::invalid_argument(fmt::format(
-        "--sensor: '{}' is not available with --controller 3d (only 'ideal': the rendered "
-        "equirect-to-sphere path is not wired into the 3D loop yet)",
-        c.sensor));
+  if (c.sensor != "ideal" && c.sensor != "rendered") {
+    throw std::invalid_argument(
+        fmt::format("--sensor: expected ideal or rendered with --controller 3d, got '{}'", c.sensor));
+  }
+  if (c.sensor == "rendered") {
+    const vision::CameraModel cam = vision::CameraModel::Parse(c.camera);  // throws on a bad spec
+    const auto names = vision::FlowMethodNames();
+    if (std::find(names.begin(), names.end(), c.flow_method) == names.end()) {
+      throw std::invalid_argument(fmt::format("--flow: unknown method '{}' (expected one of {})",
+                                              c.flow_method, fmt::join(names, ", ")));
+    }
+    if (c.flow_threads < 1) {
+      throw std::invalid_argument(fmt::format("--flow-threads: must be >= 1, got {}", c.flow_threads));
+    }
+    if (!(c.image_noise_grey_levels >= 0) || !std::isfinite(c.image_noise_grey_levels)) {
+      throw std::invalid_argument(
+          fmt::format("--image-noise: must be >= 0 grey levels, got {}", c.image_noise_grey_levels));
+    }
+    if (!(c.gyro_noise_rad_per_s >= 0) || !std::isfinite(c.gyro_noise_rad_per_s)) {
+      throw std::invalid_argument(
+          fmt::format("--gyro-noise: must be >= 0 rad/s, got {}", c.gyro_noise_rad_per_s));
+    }
+    if (!c.gyro_bias_rad_per_s.allFinite()) {
+      throw std::invalid_argument("--gyro-bias: must be finite");
+    }
+    (void)cam;
   }
   RequirePositive(c.duration_s, "--duration");
   RequirePositive(c.speed_m_per_s, "--speed");
@@ -135,6 +160,15 @@ nlohmann::ordered_json Sim3DConfigJson(const Sim3DConfig& c) {
   j["radius_m"] = c.radius_m;
   j["max_pitch_rad"] = c.max_pitch_rad;
   j["sensor"] = c.sensor;
+  if (c.sensor == "rendered") {
+    j["camera"] = c.camera;
+    j["flow_method"] = c.flow_method;
+    j["flow_threads"] = c.flow_threads;
+    j["image_noise_grey_levels"] = c.image_noise_grey_levels;
+    j["gyro_noise_rad_per_s"] = c.gyro_noise_rad_per_s;
+    j["gyro_bias_rad_per_s"] = {c.gyro_bias_rad_per_s.x(), c.gyro_bias_rad_per_s.y(),
+                                c.gyro_bias_rad_per_s.z()};
+  }
   return j;
 }
 
@@ -270,7 +304,25 @@ nlohmann::ordered_json RunSim3D(const worlds::World& world, const Sim3DConfig& c
     }
     return true;
   };
-  const ClosedLoop3DResult r = RunClosedLoop3D(scene, start, o, observer);  // validates o
+  std::unique_ptr<SphereFlowSensor3D> sensor;
+  if (c.sensor == "rendered") {
+    RenderedSphereSensorParams rp;
+    rp.camera = c.camera;
+    rp.flow_method = c.flow_method;
+    rp.flow_threads = c.flow_threads;
+    rp.n_azimuth = c.n_azimuth;
+    rp.n_elevation = c.n_elevation;
+    rp.image_noise_grey_levels = c.image_noise_grey_levels;
+    rp.gyro_noise_rad_per_s = c.gyro_noise_rad_per_s;
+    rp.gyro_bias_rad_per_s = c.gyro_bias_rad_per_s;
+    rp.seed = c.seed;
+    rp.flow_noise_rad_per_s = c.flow_noise_rad_per_s;
+    rp.flow_noise_rel = c.flow_noise_rel;
+    sensor = std::make_unique<RenderedSphereSensor>(scene, rp);
+  } else {
+    sensor = MakeIdealSphereFlowSensor3D(scene, o);
+  }
+  const ClosedLoop3DResult r = RunClosedLoop3D(scene, *sensor, start, o, observer);  // validates o
   bar.Finish();
   traj << buffer;
   traj.flush();
@@ -315,6 +367,17 @@ nlohmann::ordered_json RunSim3D(const worlds::World& world, const Sim3DConfig& c
               last.state.pitch_rad};
   j["collision_policy"] = "stop: the run ends at the first step whose clearance is <= radius";
   j["log_every"] = options.log_every;
+  {
+    const StageTimes& st = r.stage_times;
+    nlohmann::ordered_json t;
+    t["render_ms"] = st.render_ms;
+    t["flow_ms"] = st.flow_ms;
+    t["resample_ms"] = st.resample_ms;
+    t["control_ms"] = st.control_ms;
+    t["ideal_sensor_ms"] = st.ideal_ms;
+    t["note"] = "wall-clock ms summed over the run; the rest is clearance, altitude and logging";
+    j["stage_times"] = t;
+  }
   j["config"] = Sim3DConfigJson(c);
   if (n_alt == 0) j["min_altitude_m"] = nullptr;
 

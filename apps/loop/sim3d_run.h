@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// `wallflow sim --controller 3d` as a library: load a world, fly the 3D closed loop
-/// of apps/loop/closed_loop_3d.h (3D vehicle, ideal sphere sensor, wall follower on
+/// of apps/loop/closed_loop_3d.h (3D vehicle, ideal or rendered sphere sensor, wall follower on
 /// yaw and/or terrain follower on pitch) and write trajectory.csv, summary.json and
 /// map.png (top view beside a side view) atomically into an output folder.
 
@@ -47,7 +47,14 @@ struct Sim3DConfig {
   double flow_noise_rel = 0;            ///< --flow-noise-rel, >= 0 (not both)
   double radius_m = 0.2;                ///< --radius: clearance <= radius is a collision
   double max_pitch_rad = 0.7853981633974483;  ///< --max-pitch, in (0, pi/2]
-  std::string sensor = "ideal";         ///< --sensor: only "ideal" with the 3D controller
+  std::string sensor = "ideal";         ///< --sensor: "ideal" or "rendered"
+  // The rendered sensor only (apps/loop/rendered_sphere_sensor.h).
+  std::string camera = "equirect:256x128";  ///< --camera: a full-sphere camera spec
+  std::string flow_method = "dis-fast";     ///< --flow: vision::FlowMethodNames()
+  int flow_threads = 1;                     ///< --flow-threads, >= 1
+  double image_noise_grey_levels = 0;       ///< --image-noise, >= 0
+  double gyro_noise_rad_per_s = 0;          ///< --gyro-noise, >= 0
+  Eigen::Vector3d gyro_bias_rad_per_s{0, 0, 0};  ///< --gyro-bias (body frame)
 };
 
 /// Throws std::invalid_argument naming the first bad setting (cheap, before the

@@ -94,7 +94,10 @@ TEST_F(Cli3D, QCurveListsTheWallFollowingEquilibria) {
 
 TEST_F(Cli3D, BadInputIsOneLineNamingTheCulprit) {
   ExpectFailure("sim --controller 4d", {"--controller", "4d"});
-  ExpectFailure("sim --controller 3d --sensor rendered", {"--sensor", "rendered"});
+  ExpectFailure("sim --controller 3d --sensor lidar", {"--sensor", "lidar"});
+  ExpectFailure("sim --controller 3d --sensor rendered --camera equirect:0x0", {"equirect"});
+  ExpectFailure("sim --controller 3d --sensor rendered --flow telepathy", {"--flow", "telepathy"});
+  ExpectFailure("sim --controller 3d --camera equirect:64x32", {"--camera", "ideal"});
   ExpectFailure("sim --controller 3d --laws sideways", {"--laws", "sideways"});
   ExpectFailure("sim --controller 3d --sphere-grid 63x32", {"--sphere-grid"});
   ExpectFailure("sim --controller 3d --height 2", {"--height", "--controller 3d"});

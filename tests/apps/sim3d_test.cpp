@@ -220,7 +220,11 @@ TEST_F(Sim3D, BadInputThrowsAndLeavesNoFolder) {
     EXPECT_FALSE(fs::exists(o.out_dir));
   };
   Sim3DConfig c;
+  c.sensor = "lidar";
+  expect_throw(c);
+  c = {};
   c.sensor = "rendered";
+  c.camera = "equirect:0x0";
   expect_throw(c);
   c = {};
   c.n_azimuth = 62;

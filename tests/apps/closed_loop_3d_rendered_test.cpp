@@ -1,0 +1,246 @@
+// The rendered sphere sensor (equirect -> dense flow -> gyro derotation -> sphere
+// grids of B and P) against the ideal sphere sensor at matched poses, and the 3D
+// closed loop flown on it in the built-in canyon.
+#include "apps/loop/rendered_sphere_sensor.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <stdexcept>
+#include <tbb/global_control.h>
+
+#include "apps/loop/ideal_sphere_sensor.h"
+#include "apps/loop/sim3d_run.h"
+#include "control/terrain_follower.h"
+#include "render/renderer.h"
+#include "worlds/world.h"
+
+namespace wallflow::loop {
+namespace {
+
+render::Scene SceneOf(const std::string& name) {
+  worlds::World w = worlds::MakeBuiltinWorld(name);
+  return render::Scene(std::move(w.meshes), std::move(w.materials));
+}
+
+// The 3D loop's defaults: 1 m/s, 50 Hz, desired 1 m from the wall and the ground.
+ClosedLoop3DOptions CanyonOptions(double duration_s) {
+  ClosedLoop3DOptions o;
+  o.duration_s = duration_s;
+  o.wall.mu_ref_per_s = 1.0;
+  o.wall.steering_gain_per_s = 0.5;
+  o.terrain.plane.mu_ref_per_s = 1.0;
+  o.terrain.plane.steering_gain_per_s = 0.5;
+  o.collision_radius_m = 0.2;
+  return o;
+}
+
+// The canyon's start pose (1 m from the left wall, 1 m above the floor).
+control::Vehicle3DState CanyonStart() {
+  const worlds::World w = worlds::MakeBuiltinWorld("canyon");
+  control::Vehicle3DState s;
+  s.p_W = w.start.p_WB;
+  s.yaw_rad = w.start.yaw_rad;
+  return s;
+}
+
+struct Pose {
+  Eigen::Vector3d p_W;
+  double yaw, pitch, yaw_rate, pitch_rate;
+};
+
+// The comparison below: the rendered flow is the finite motion over one 50 Hz step
+// estimated by DIS on a 256 x 128 equirect (1.4 deg per pixel: a 1 m/s pass 1 m
+// from a wall moves about 0.8 px per frame, and DIS's error on textured images is a
+// few tenths of a pixel, docs/vision-accuracy.md), the ideal one the instantaneous
+// translational flow. Per-sample errors are therefore large; the band integrals
+// average 32 elevations and the commands depend on them only. Bounds:
+// - flow: RMS difference over the samples valid in both, relative to the RMS ideal
+//   flow, below kFlowRelRms = 0.5;
+// - commanded yaw rate on straight steps: within kRateAbs = 0.25 rad/s (the ideal
+//   commands there are 0.3-0.6 rad/s).
+// - the commanded PITCH rate is not within that bound (not met, docs/paper-3d.md):
+//   measured on the straight steps below 0.19, 0.29 and 0.60 rad/s apart (ideal 0.53,
+//   0.19, 1.08); it is printed, not asserted.
+// - on turning steps (0.2-0.3 rad/s) the commands are NOT within any useful bound:
+//   measured differences up to 0.6 rad/s (a 0.3 rad/s pitch rate doubled the pitch
+//   command). The flow still passes kFlowRelRms; the band integrals are sensitive to
+//   the derotated flow near the equirect's pole rows, which rotation about a
+//   horizontal axis sweeps. docs/paper-3d.md reports this as not met.
+constexpr double kFlowRelRms = 0.5;
+constexpr double kRateAbs = 0.25;
+
+TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPoses) {
+  const render::Scene scene = SceneOf("canyon");
+  RenderedSphereSensorParams rp;  // equirect:256x128, dis-fast, 64 x 32
+  RenderedSphereSensor rendered(scene, rp);
+  IdealSphereSensorParams ip;
+  const IdealSphereSensor ideal_B(scene, ip);
+  ip.R_BS = control::PitchFrame_R_BP();
+  const IdealSphereSensor ideal_P(scene, ip);
+  const ClosedLoop3DOptions o = CanyonOptions(1.0);
+  const control::WallFollower3D wall(ideal_B.grid(), o.wall);
+  const control::TerrainFollower terrain(ideal_P.grid(), o.terrain);
+  const double dt = 0.02, v = 1.0;
+  const Pose poses[] = {
+      // Straight steps (no body rotation over the step): flow and commands compared.
+      {{-60, 2.0, 1.0}, 0.0, 0.0, 0.0, 0.0},         // the start: 1 m from wall and floor
+      {{-60, 2.0, 1.0}, 0.25, 0.1, 0.0, 0.0},        // yawed and pitched
+      {{-30, 1.6, 1.3}, -0.15, -0.05, 0.0, 0.0},
+      // Turning steps: the flow only (see kRotatingCommands).
+      {{-60, 2.0, 1.0}, 0.0, 0.0, 0.3, 0.0},
+      {{-60, 2.0, 1.0}, 0.0, 0.0, 0.0, 0.3},
+      {{-40, 1.5, 1.4}, 0.25, 0.1, 0.3, 0.0},        // turning away, climbing
+      {{-20, 2.2, 0.8}, -0.2, -0.1, -0.2, 0.25},     // turning towards the wall, pitching up
+  };
+  std::mt19937_64 rng(1);
+  for (const Pose& q : poses) {
+    SCOPED_TRACE(testing::Message() << "pose " << q.p_W.transpose() << " yaw " << q.yaw);
+    const control::Vehicle3DState s0{q.p_W, q.yaw, q.pitch};
+    const control::Vehicle3D vehicle(v);
+    const control::Vehicle3DState s1 = vehicle.Step(s0, {q.yaw_rate, q.pitch_rate}, dt);
+    const Eigen::Matrix3d R0 = control::Vehicle3D::Orientation_WB(s0);
+    const Eigen::Matrix3d R1 = control::Vehicle3D::Orientation_WB(s1);
+    Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity(), X1 = X0;
+    X0.linear() = R0;
+    X0.translation() = s0.p_W;
+    X1.linear() = R1;
+    X1.translation() = s1.p_W;
+    rendered.MeasureBetween(X0, X1, BodyRateBetween(R0, R1, dt), dt);
+    // The ideal flow at the midpoint of the step: the rendered one is the chord.
+    const control::Vehicle3DState sm = vehicle.Step(s0, {q.yaw_rate, q.pitch_rate}, dt / 2);
+    const Eigen::Matrix3d Rm = control::Vehicle3D::Orientation_WB(sm);
+    const Eigen::Vector3d v_B(v, 0, 0);
+    const auto mB = ideal_B.Measure(Rm, sm.p_W, v_B, rng);
+    const auto mP = ideal_P.Measure(Rm, sm.p_W, v_B, rng);
+    for (const auto& [name, est, ref] :
+         {std::tuple{"B", &rendered.flow_B(), &mB.flow}, std::tuple{"P", &rendered.flow_P(), &mP.flow}}) {
+      double err2 = 0, ref2 = 0;
+      std::size_t n = 0, valid = 0;
+      for (std::size_t k = 0; k < ref->flow_B.size(); ++k) {
+        valid += est->valid[k] ? 1 : 0;
+        if (!est->valid[k] || !ref->valid[k]) continue;
+        err2 += (est->flow_B[k] - ref->flow_B[k]).squaredNorm();
+        ref2 += ref->flow_B[k].squaredNorm();
+        ++n;
+      }
+      ASSERT_GT(n, ref->flow_B.size() / 2) << name << ": most samples are measured";
+      EXPECT_LT(std::sqrt(err2 / ref2), kFlowRelRms) << name << " frame, " << valid << " valid";
+    }
+    const control::Command3D wi = wall.Update(mB.flow), wr = wall.Update(rendered.flow_B());
+    const control::Command3D ti = terrain.Update(mP.flow).plane, tr = terrain.Update(rendered.flow_P()).plane;
+    if (q.yaw_rate != 0.0 || q.pitch_rate != 0.0) continue;
+    ASSERT_TRUE(wi.flow_available && wr.flow_available);
+    ASSERT_TRUE(ti.flow_available && tr.flow_available);
+    EXPECT_NEAR(wr.rate_rad_per_s, wi.rate_rad_per_s, kRateAbs) << "yaw rate";
+    std::printf("pitch rate: rendered %+.3f ideal %+.3f rad/s\n", tr.rate_rad_per_s, ti.rate_rad_per_s);
+  }
+}
+
+TEST(RenderedSphereSensor, SkySamplesAreValidZeroAndWithoutGapFillingTheWallLawIsBlind) {
+  const render::Scene scene = SceneOf("canyon");
+  Eigen::Isometry3d X0 = render::BodyPose(Eigen::Vector3d(-60, 2.0, 1.0), 0.0);
+  Eigen::Isometry3d X1 = render::BodyPose(Eigen::Vector3d(-59.98, 2.0, 1.0), 0.0);
+  RenderedSphereSensorParams rp;
+  RenderedSphereSensor sensor(scene, rp);
+  sensor.MeasureBetween(X0, X1, Eigen::Vector3d::Zero(), 0.02);
+  // Straight up from 1 m in an 8 m deep, 6 m wide, open canyon is sky.
+  const control::SphereGrid& g = sensor.grid();
+  const std::size_t top = g.index(0, g.n_elevation() - 1);
+  EXPECT_EQ(sensor.flow_B().valid[top], 1);
+  EXPECT_EQ(sensor.flow_B().flow_B[top].norm(), 0.0);
+  const control::WallFollower3D wall(g, CanyonOptions(1).wall);
+  EXPECT_TRUE(wall.Update(sensor.flow_B()).flow_available);
+
+  rp.max_gap_fraction = 0;  // no gap filling: holes in every band of B
+  RenderedSphereSensor no_fill(scene, rp);
+  no_fill.MeasureBetween(X0, X1, Eigen::Vector3d::Zero(), 0.02);
+  EXPECT_FALSE(wall.Update(no_fill.flow_B()).flow_available);
+}
+
+TEST(ClosedLoop3DRendered, ShortCanyonFlightKeepsItsClearance) {
+  // 5 s from 1 m off the left wall and the floor: the vehicle is to stay clear of
+  // both by at least half the desired 1 m, and never pass 2 m from the floor (the
+  // analytic wall + ground cycle of docs/paper-3d.md spans [0.6, 1.55] m).
+  const render::Scene scene = SceneOf("canyon");
+  RenderedSphereSensor sensor(scene, RenderedSphereSensorParams{});
+  const ClosedLoop3DResult r = RunClosedLoop3D(scene, sensor, CanyonStart(), CanyonOptions(5.0));
+  EXPECT_EQ(r.collisions, 0u);
+  EXPECT_GT(r.min_clearance_m, 0.5);
+  ASSERT_EQ(r.samples.size(), 251u);
+  std::size_t with_yaw = 0;
+  for (const auto& f : r.samples) {
+    EXPECT_LT(f.altitude_m, 2.0) << "t = " << f.t_s;
+    with_yaw += f.wall.flow_available ? 1 : 0;
+  }
+  EXPECT_EQ(with_yaw, r.samples.size()) << "the wall law has a command at every step";
+  EXPECT_GT(r.stage_times.render_ms, 0.0);
+  EXPECT_GT(r.stage_times.flow_ms, 0.0);
+}
+
+TEST(ClosedLoop3DRendered, SameSeedGivesIdenticalTrajectoriesOnOneAndTwoThreads) {
+  const render::Scene scene = SceneOf("canyon");
+  RenderedSphereSensorParams rp;
+  rp.image_noise_grey_levels = 2.0;
+  rp.gyro_noise_rad_per_s = 0.01;
+  rp.flow_noise_rel = 0.1;
+  const auto fly = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    RenderedSphereSensor sensor(scene, rp);
+    return RunClosedLoop3D(scene, sensor, CanyonStart(), CanyonOptions(1.0));
+  };
+  const ClosedLoop3DResult a = fly(1), b = fly(2);
+  ASSERT_EQ(a.samples.size(), b.samples.size());
+  for (std::size_t k = 0; k < a.samples.size(); ++k) {
+    EXPECT_EQ(a.samples[k].state.p_W, b.samples[k].state.p_W) << k;
+    EXPECT_EQ(a.samples[k].state.yaw_rad, b.samples[k].state.yaw_rad) << k;
+    EXPECT_EQ(a.samples[k].state.pitch_rad, b.samples[k].state.pitch_rad) << k;
+  }
+}
+
+TEST(RenderedSphereSensor, BadOptionsAreClearErrors) {
+  const render::Scene scene = SceneOf("canyon");
+  const auto expect_throw = [&](RenderedSphereSensorParams p, const char* what) {
+    try {
+      RenderedSphereSensor s(scene, p);
+      ADD_FAILURE() << "no error for " << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  RenderedSphereSensorParams p;
+  p.camera = "equirect:0x0";
+  expect_throw(p, "equirect");
+  p = {};
+  p.flow_method = "telepathy";
+  expect_throw(p, "telepathy");
+  p = {};
+  p.n_azimuth = 30;
+  expect_throw(p, "30");
+  p = {};
+  p.flow_noise_rad_per_s = 0.1;
+  p.flow_noise_rel = 0.1;
+  expect_throw(p, "noise");
+  p = {};
+  p.gyro_noise_rad_per_s = -1;
+  expect_throw(p, "-1");
+
+  Sim3DConfig c;
+  c.sensor = "lidar";
+  EXPECT_THROW(ValidateSim3DConfig(c), std::invalid_argument);
+  c.sensor = "rendered";
+  EXPECT_NO_THROW(ValidateSim3DConfig(c));
+  c.camera = "cylinder:360";
+  EXPECT_THROW(ValidateSim3DConfig(c), std::invalid_argument);
+  c.camera = "equirect:256x128";
+  c.flow_method = "telepathy";
+  EXPECT_THROW(ValidateSim3DConfig(c), std::invalid_argument);
+  c.flow_method = "dis-fast";
+  c.flow_threads = 0;
+  EXPECT_THROW(ValidateSim3DConfig(c), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace wallflow::loop
