@@ -13,6 +13,7 @@ void AddQCurveCommand(CLI::App& app);
 void AddSenseCommand(CLI::App& app);
 void AddFlowCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
+void AddVideoCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
 
 }  // namespace wallflow::apps

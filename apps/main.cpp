@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   wallflow::apps::AddSenseCommand(app);
   wallflow::apps::AddFlowCommand(app);
   wallflow::apps::AddRenderCommand(app);
+  wallflow::apps::AddVideoCommand(app);
   wallflow::apps::AddBenchCommand(app);
 
   try {
