@@ -21,7 +21,8 @@ struct SimArgs {
                       sensor = "rendered", out, log_every = "1", steering_gain = "2",
                       max_yaw_rate = "0", camera = "cylinder:360x48:60",
                       flow = "dis-fast", flow_threads = "1", image_noise = "0",
-                      gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on";
+                      gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on",
+                      antipode = "auto", hold_coverage = "0", mu_drop = "limit";
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -85,6 +86,13 @@ void Run(const SimArgs& a) {
   } else {
     throw std::invalid_argument("--missing-flow: expected on or off, got '" + a.missing_flow + "'");
   }
+
+  c.antipode = a.antipode;
+  c.hold_coverage = loop::ParseFinite(a.hold_coverage, "--hold-coverage");
+  if (a.mu_drop != "limit" && a.mu_drop != "free") {
+    throw std::invalid_argument("--mu-drop: expected limit or free, got '" + a.mu_drop + "'");
+  }
+  c.limit_mu_drop = a.mu_drop == "limit";
 
   loop::SimRunOptions o;
   o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
@@ -180,6 +188,18 @@ void AddSimCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--missing-flow", a->missing_flow,
                   "on: mask samples without flow (Section 3 controller); off: feed them as zero flow")
+      ->capture_default_str();
+  sub->add_option("--antipode", a->antipode,
+                  "kappa with one member of a pair unmeasured: auto, both, one-sided, believed "
+                  "(docs/closed-loop.md)")
+      ->capture_default_str();
+  sub->add_option("--hold-coverage", a->hold_coverage,
+                  "With --missing-flow on: below this single-wall fit coverage the controller "
+                  "steers on its believed wall (0: never)")
+      ->capture_default_str();
+  sub->add_option("--mu-drop", a->mu_drop,
+                  "With --missing-flow on: limit (distance regulation on mu bounded by d' <= d + v dt) "
+                  "or free")
       ->capture_default_str();
   sub->add_flag("--video", a->video,
                 "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "control/frames.h"
+#include "control/single_wall.h"
 
 namespace wallflow::control {
 namespace {
@@ -79,7 +80,7 @@ void CheckSizes(const BearingGrid& grid, std::size_t a, std::size_t b, const cha
 template <int K, typename Basis>
 bool FitValid(const BearingGrid& grid, const std::vector<double>& y,
               const std::vector<std::uint8_t>& valid, Basis basis,
-              Eigen::Matrix<double, K, 1>* coeff) {
+              Eigen::Matrix<double, K, 1>* coeff, double* min_eigenvalue = nullptr) {
   Eigen::Matrix<double, K, K> ata = Eigen::Matrix<double, K, K>::Zero();
   Eigen::Matrix<double, K, 1> aty = Eigen::Matrix<double, K, 1>::Zero();
   std::size_t n = 0;
@@ -98,6 +99,7 @@ bool FitValid(const BearingGrid& grid, const std::vector<double>& y,
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, K, K>> es(ata, Eigen::EigenvaluesOnly);
   const auto ev = es.eigenvalues();
   if (!(ev(0) > 1e-10 * ev(K - 1))) return false;
+  if (min_eigenvalue) *min_eigenvalue = ev(0) * grid.step_rad();
   *coeff = ata.ldlt().solve(aty);
   return true;
 }
@@ -116,8 +118,34 @@ void CheckPositive(double v, const char* name) {
 
 }  // namespace
 
-ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy) {
+WallBelief2D PropagateBelief(const WallBelief2D& belief, double yaw_rate_rad_per_s,
+                             double speed_m_per_s, double dt_s) {
+  if (!belief.valid || !(belief.mu_per_s > 0.0) || !(speed_m_per_s > 0.0)) return belief;
+  WallBelief2D b = belief;
+  // d_dot = -v sin(theta), theta = theta0 + omega t over the step (the unicycle's
+  // exact arc, control/unicycle.h): d' = d + (v / omega)(cos(theta') - cos(theta0)).
+  const double d = speed_m_per_s / belief.mu_per_s;
+  const double dtheta = yaw_rate_rad_per_s * dt_s;
+  const double change = std::abs(dtheta) > 1e-9
+                            ? speed_m_per_s / yaw_rate_rad_per_s *
+                                  (std::cos(belief.theta_rad + dtheta) - std::cos(belief.theta_rad))
+                            : -speed_m_per_s * std::sin(belief.theta_rad) * dt_s;
+  const double d_next = std::max(1e-3, d + change);
+  b.mu_per_s = speed_m_per_s / d_next;
+  b.theta_rad = WrapTwoPi(belief.theta_rad + yaw_rate_rad_per_s * dt_s);
+  return b;
+}
+
+double MuFloorAfter(double mu_per_s, double dt_s) {
+  if (!(mu_per_s > 0.0) || !std::isfinite(mu_per_s)) return 0.0;
+  return mu_per_s / (1.0 + mu_per_s * dt_s);
+}
+
+ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy, const WallBelief2D* belief) {
   CheckFlowSizes(flow);
+  if (policy == AntipodePolicy::kBelievedWall && !(belief && belief->valid)) {
+    policy = AntipodePolicy::kOneSided;
+  }
   const BearingGrid& grid = flow.grid;
   const std::size_t n = grid.size();
   ExtendedFlow out;
@@ -132,6 +160,16 @@ ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy) {
         out.kappa[i] = flow.flow_rad_per_s[i] + flow.flow_rad_per_s[j];
         out.valid[i] = 1;
       }
+    } else if (policy == AntipodePolicy::kBelievedWall && vi != vj) {
+      // The unmeasured member k hit the believed wall iff sin(a_k + theta_b) > 0
+      // (its visible arc -theta_b < a < pi - theta_b, EQUATIONS.md): then its flow
+      // is unknown and the pair is dropped; otherwise it escaped and adds zero.
+      const std::size_t k = vi ? j : i;
+      const double a = grid.alpha_rad(k) + belief->theta_rad;
+      if (!(std::sin(a) > 0.0)) {
+        out.kappa[i] = vi ? flow.flow_rad_per_s[i] : flow.flow_rad_per_s[j];
+        out.valid[i] = 1;
+      }
     } else if (vi || vj) {
       // Summing in index order (smaller index first) makes kappa[i] and
       // kappa[antipode(i)] bitwise equal.
@@ -143,7 +181,7 @@ ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy) {
       out.valid[i] = 1;
     }
   }
-  if (policy == AntipodePolicy::kRequireBoth) {
+  if (policy != AntipodePolicy::kOneSided) {
     // Same bitwise symmetry for the two-sided sum.
     for (std::size_t i = n / 2; i < n; ++i) out.kappa[i] = out.kappa[grid.antipode(i)];
   }
@@ -178,13 +216,26 @@ double EstimateMu(const BearingGrid& grid, const ExtendedFlow& kappa, MuEstimato
       return 2.0 * std::hypot(c(1), c(2));
     }
     case MuEstimator::kModelFit: {
-      // kappa = sin a (A sin a + B cos a), (A, B) = mu (cos theta, sin theta).
-      Eigen::Vector2d c;
-      if (!FitValid<2>(grid, kappa.kappa, kappa.valid, ModelBasis, &c)) return 0.0;
-      return std::hypot(c(0), c(1));
+      const SingleWallFit fit = FitSingleWall(grid, kappa);
+      return fit.ok ? fit.mu_per_s : 0.0;
     }
   }
   throw std::invalid_argument("EstimateMu: unknown estimator");
+}
+
+SingleWallFit FitSingleWall(const BearingGrid& grid, const ExtendedFlow& kappa) {
+  CheckSizes(grid, kappa.kappa.size(), kappa.valid.size(), "FitSingleWall");
+  // kappa = sin a (A sin a + B cos a), (A, B) = mu (cos theta, sin theta).
+  SingleWallFit fit;
+  Eigen::Vector2d c;
+  double ev_min = 0.0;
+  if (!FitValid<2>(grid, kappa.kappa, kappa.valid, ModelBasis, &c, &ev_min)) return fit;
+  fit.ok = true;
+  fit.mu_per_s = std::hypot(c(0), c(1));
+  fit.theta_rad = WrapTwoPi(std::atan2(c(1), c(0)));
+  // Full circle: int sin^4 = 3 pi / 4, int sin^2 cos^2 = pi / 4, int sin^3 cos = 0.
+  fit.coverage = ev_min / (kPi / 4.0);
+  return fit;
 }
 
 std::vector<double> ReferencePattern(const BearingGrid& grid, double theta_ref_rad) {
@@ -285,6 +336,11 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
         Num(params.max_yaw_rate_rad_per_s));
   }
   CheckPositive(params.tan_regularization, "tan_regularization");
+  if (!(params.min_fit_coverage >= 0.0 && params.min_fit_coverage <= 1.0)) {
+    throw std::invalid_argument(
+        "wall follower parameter min_fit_coverage must be in [0, 1], got " +
+        Num(params.min_fit_coverage));
+  }
   if (!std::isfinite(params.min_mu_per_s) || params.min_mu_per_s < 0.0) {
     throw std::invalid_argument(
         "wall follower parameter min_mu_per_s must be finite and >= 0, got " +
@@ -292,23 +348,51 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
   }
 }
 
-Command2D WallFollower2D::Update(const CircleFlow& flow) const {
+WallBelief2D WallFollower2D::NextBelief(const Command2D& command,
+                                        const WallBelief2D& previous) const {
+  if (command.held || !command.flow_available || !command.fit.ok ||
+      !(command.fit.mu_per_s > params_.min_mu_per_s) ||
+      command.fit.coverage < params_.min_fit_coverage) {
+    return previous;
+  }
+  return WallBelief2D{true, command.fit.theta_rad, command.fit.mu_per_s};
+}
+
+Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* belief) const {
   const BearingGrid& grid = flow.grid;
-  const ExtendedFlow ext = Kappa(flow, params_.antipode_policy);
+  ExtendedFlow ext = Kappa(flow, params_.antipode_policy, belief);
   const std::vector<std::uint8_t> delta = UsableSet(grid, ext.valid);
 
   Command2D cmd;
   std::size_t n_delta = 0;
   for (auto d : delta) n_delta += d;
   cmd.usable_fraction = static_cast<double>(n_delta) / static_cast<double>(grid.size());
-  cmd.mu_per_s = EstimateMu(grid, ext, params_.mu_estimator);
+  cmd.fit = FitSingleWall(grid, ext);
+  if (params_.min_fit_coverage > 0.0 && belief && belief->valid &&
+      cmd.fit.coverage < params_.min_fit_coverage) {
+    // Too little data: the believed wall's flow on the full circle stands in.
+    ext = Kappa(SingleWallCircleFlow(grid, belief->theta_rad, belief->mu_per_s),
+                AntipodePolicy::kRequireBoth);
+    cmd.held = true;
+  }
+  if (params_.mu_estimator == MuEstimator::kModelFit) {
+    const SingleWallFit used = cmd.held ? FitSingleWall(grid, ext) : cmd.fit;
+    cmd.mu_per_s = used.ok ? used.mu_per_s : 0.0;
+  } else {
+    cmd.mu_per_s = EstimateMu(grid, ext, params_.mu_estimator);
+  }
 
   // Reference headings (Section 4): theta_r = atan(k (mu_r - mu)) with the wall on the
   // left; its mirror image pi - theta_r with the wall on the right (reflecting the
   // body y axis maps heading theta to pi - theta, see docs/control-2d.md).
-  const double base = params_.distance_control
-                          ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - cmd.mu_per_s))
-                          : 0.0;
+  cmd.mu_regulation_per_s = cmd.mu_per_s;
+  if (params_.limit_mu_drop && belief) {
+    cmd.mu_regulation_per_s = std::max(cmd.mu_per_s, belief->mu_floor_per_s);
+  }
+  const double base =
+      params_.distance_control
+          ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - cmd.mu_regulation_per_s))
+          : 0.0;
   const double theta_left = WrapTwoPi(base);
   const double theta_right = WrapTwoPi(kPi - base);
   cmd.side = params_.side == WallSide::kRight ? WallSide::kRight : WallSide::kLeft;

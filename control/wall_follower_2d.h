@@ -30,7 +30,39 @@ enum class WallSide { kLeft, kRight, kAuto };
 /// kRequireBoth: kappa is valid only where both are valid (the literal eq (1)).
 /// kOneSided: kappa is the one measured value (valid if either is); exact when the
 ///   unmeasured ray would have seen nothing (escaped), wrong when it hit a surface.
-enum class AntipodePolicy { kRequireBoth, kOneSided };
+/// kBelievedWall: kOneSided, except where the unmeasured member lies on the visible
+///   arc of the wall the controller believes it follows (bearings in (-theta_b,
+///   pi - theta_b), WallBelief2D): that ray hit the believed wall, whose flow is
+///   unknown (a textureless section), not zero, so the pair is dropped as with
+///   kRequireBoth. Without a belief it is kOneSided. docs/closed-loop.md derives it.
+enum class AntipodePolicy { kRequireBoth, kOneSided, kBelievedWall };
+
+/// What the controller believes about the wall it follows: the single-wall fit of
+/// the last step with enough data (SingleWallFit), dead-reckoned since
+/// (PropagateBelief). Left-wall convention of EQUATIONS.md (4).
+struct WallBelief2D {
+  bool valid = false;
+  double theta_rad = 0;   ///< Heading relative to the wall, [0, 2 pi).
+  double mu_per_s = 0;    ///< v / d, 1/s (> 0 when valid).
+  /// Independent of `valid`: the least mu the distance regulation may use at the next
+  /// update (WallFollower2DParams::limit_mu_drop), 1/s; 0: no bound. See MuFloorAfter.
+  double mu_floor_per_s = 0;
+};
+
+/// The kinematic bound on the regulated mu one step later: the distance to the
+/// nearest surface is 1-Lipschitz in the position, so at speed v it grows by at most
+/// v dt per step: d' <= d + v dt, i.e. mu' >= mu / (1 + mu dt). A measured mu below
+/// it cannot be the nearest wall moving away; it is that wall going unmeasured
+/// (docs/closed-loop.md, "gaps"). Returns 0 for mu <= 0.
+double MuFloorAfter(double mu_per_s, double dt_s);
+
+/// Dead reckoning of a belief over dt_s of flight at speed_m_per_s (> 0) turning at
+/// yaw_rate_rad_per_s, the wall assumed straight: theta' = theta + omega dt (the
+/// paper's theta_dot = q) and d_dot = -v sin(theta) (theta in (0, pi) closes on the
+/// wall) integrated exactly along the arc, d = v / mu, d' floored at 1 mm. Invalid
+/// beliefs stay invalid.
+WallBelief2D PropagateBelief(const WallBelief2D& belief, double yaw_rate_rad_per_s,
+                             double speed_m_per_s, double dt_s);
 
 /// Estimator of the scale mu = v/d (1/s) from kappa. See docs/control-2d.md.
 /// The fits need at least 2 (3) valid samples in distinct directions; the Gram
@@ -64,13 +96,31 @@ struct ExtendedFlow {
 };
 
 /// Eq (1): kappa(alpha) = phi(alpha) + phi(alpha + pi), with `policy` deciding the
-/// case where one of the two is not measured. Throws std::invalid_argument if the
-/// flow's vectors do not match its grid size or a valid sample is not finite.
-ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy);
+/// case where one of the two is not measured (`belief`: for kBelievedWall; null or
+/// invalid makes it kOneSided). Throws std::invalid_argument if the flow's vectors do
+/// not match its grid size or a valid sample is not finite.
+ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy,
+                   const WallBelief2D* belief = nullptr);
 
 /// Scale estimate mu (1/s) from kappa (see MuEstimator). Returns 0 when no sample is
 /// valid (or the fit is degenerate: fewer valid directions than unknowns).
 double EstimateMu(const BearingGrid& grid, const ExtendedFlow& kappa, MuEstimator estimator);
+
+/// The least-squares single-wall fit of kappa behind MuEstimator::kModelFit:
+/// kappa(a) ~ sin a (A sin a + B cos a) over the valid samples, where for one wall
+/// (A, B) = mu (cos theta, sin theta) (EQUATIONS.md (4) times mu).
+struct SingleWallFit {
+  bool ok = false;        ///< false: fewer than 2 valid directions or a degenerate Gram matrix.
+  double mu_per_s = 0;    ///< |(A, B)|, 1/s.
+  double theta_rad = 0;   ///< atan2(B, A): the heading relative to the wall the flow implies,
+                          ///< in the left-wall convention (0: parallel, wall at bearing +pi/2).
+  /// Smallest eigenvalue of the fit's Gram matrix (quadrature weight included) over
+  /// that of the full circle (pi/4): 1 on the full circle, -> 0 as the valid samples
+  /// shrink to one bearing pair. The fit's noise gain is at most 1/sqrt(coverage) times
+  /// the full circle's.
+  double coverage = 0;
+};
+SingleWallFit FitSingleWall(const BearingGrid& grid, const ExtendedFlow& kappa);
 
 /// Reference pattern lambda(alpha; theta_r) = sin(a) sin(a + theta_r) at every
 /// bearing of `grid` (eq (3)/(4) evaluated at the desired heading theta_ref_rad).
@@ -124,6 +174,15 @@ struct WallFollower2DParams {
   /// At or below this mu (1/s) the flow carries no direction: q = 0 and
   /// flow_available = false. >= 0.
   double min_mu_per_s = 1e-9;
+  /// Too little data (docs/closed-loop.md, "Holding"): when the single-wall fit's
+  /// coverage (SingleWallFit::coverage) is below this and a valid belief is given,
+  /// the command is the paper's law on the flow the believed wall would give (the
+  /// full circle of SingleWallCircleFlow(theta_b, mu_b)) instead of the measured
+  /// flow; Command2D::held says so. 0 disables it (the paper's controller). In [0, 1].
+  double min_fit_coverage = 0.0;
+  /// Distance regulation on the kinematically bounded mu: theta_r uses
+  /// max(mu, belief->mu_floor_per_s) when a belief is given (Command2D::mu_regulation_per_s).
+  bool limit_mu_drop = false;
 };
 
 /// One control update.
@@ -131,6 +190,7 @@ struct Command2D {
   double yaw_rate_rad_per_s = 0;  ///< clamp(steering_gain * q, +-max_yaw_rate)
   double q = 0;                   ///< raw command at the chosen reference, rad/s per unit gain
   double mu_per_s = 0;            ///< estimated v/d, 1/s
+  double mu_regulation_per_s = 0; ///< the mu theta_r was computed from (limit_mu_drop)
   double theta_ref_rad = 0;       ///< chosen reference heading, in [0, 2 pi)
   double cost = 0;                ///< E at the chosen theta_r
   double usable_fraction = 0;     ///< fraction of bearings with delta = 1 (Section 3)
@@ -138,16 +198,23 @@ struct Command2D {
   WallSide side = WallSide::kLeft;  ///< side actually used (kLeft or kRight)
   double cost_left = 0;           ///< E for the left reference (when evaluated)
   double cost_right = 0;          ///< E for the right reference (when evaluated)
+  SingleWallFit fit;              ///< The single-wall fit of the measured kappa.
+  bool held = false;              ///< The command came from the belief (min_fit_coverage).
 };
 
-/// The paper's controller. Stateless: Update is a pure function of the flow.
+/// The paper's controller. Stateless: Update is a pure function of the flow and the
+/// belief it is given (the caller keeps the belief, apps/loop/closed_loop.cpp).
 class WallFollower2D {
  public:
   /// Throws std::invalid_argument naming the first bad parameter and its value.
   explicit WallFollower2D(const WallFollower2DParams& params);
   /// Throws std::invalid_argument if the flow's vectors do not match its grid or a
-  /// valid sample is not finite.
-  Command2D Update(const CircleFlow& flow) const;
+  /// valid sample is not finite. `belief` (may be null) feeds kBelievedWall and the
+  /// hold of min_fit_coverage; without one the update is a function of the flow.
+  Command2D Update(const CircleFlow& flow, const WallBelief2D* belief = nullptr) const;
+  /// The belief after a command: its fit when that had enough coverage and a
+  /// direction (not held, mu above min_mu), else `previous`. Not yet propagated.
+  WallBelief2D NextBelief(const Command2D& command, const WallBelief2D& previous) const;
   const WallFollower2DParams& params() const { return params_; }
 
  private:

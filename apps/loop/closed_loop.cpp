@@ -141,7 +141,24 @@ control::WallSide ParseWallSide(const std::string& text, const std::string& opti
       fmt::format("{}: expected left, right or auto, got '{}'", option, text));
 }
 
+control::AntipodePolicy ResolveAntipodePolicy(const SimConfig& c) {
+  if (c.antipode == "both") return control::AntipodePolicy::kRequireBoth;
+  if (c.antipode == "one-sided") return control::AntipodePolicy::kOneSided;
+  if (c.antipode == "believed") return control::AntipodePolicy::kBelievedWall;
+  if (c.antipode == "auto") {
+    return c.sensor == "rendered" ? kRenderedLoopAntipodePolicy
+                                  : control::AntipodePolicy::kRequireBoth;
+  }
+  throw std::invalid_argument(fmt::format(
+      "--antipode: expected auto, both, one-sided or believed, got '{}'", c.antipode));
+}
+
 void ValidateSimConfig(const SimConfig& c) {
+  ResolveAntipodePolicy(c);  // Throws naming --antipode.
+  RequireNonNegative(c.hold_coverage, "--hold-coverage");
+  if (c.hold_coverage > 1.0) {
+    throw std::invalid_argument(fmt::format("--hold-coverage: must be in [0, 1], got {}", c.hold_coverage));
+  }
   if (c.sensor != "ideal" && c.sensor != "rendered") {
     throw std::invalid_argument(
         fmt::format("--sensor: expected ideal or rendered, got '{}'", c.sensor));
@@ -210,7 +227,9 @@ struct ClosedLoop2D::Impl {
     p.gain_k_s = c.gain_k_s;
     p.steering_gain = c.steering_gain;
     if (c.max_yaw_rate_rad_per_s > 0.0) p.max_yaw_rate_rad_per_s = c.max_yaw_rate_rad_per_s;
-    if (c.sensor == "rendered") p.antipode_policy = kRenderedSensorAntipodePolicy;
+    p.antipode_policy = ResolveAntipodePolicy(c);
+    p.min_fit_coverage = c.missing_flow ? c.hold_coverage : 0.0;
+    p.limit_mu_drop = c.missing_flow && c.limit_mu_drop;
     return p;
   }
 
@@ -299,9 +318,19 @@ StepRecord ClosedLoop2D::Step() {
       }
     }
   }
-  rec.command = impl_->follower.Update(fed);
+  // The belief (the wall followed, dead-reckoned) is part of the missing-flow
+  // controller; with it off the controller sees a full mask and needs none.
+  rec.belief = belief_;
+  rec.command = impl_->follower.Update(fed, config_.missing_flow ? &belief_ : nullptr);
   impl_->last_yaw_rate_rad_per_s = rec.command.yaw_rate_rad_per_s;
+  const double yaw_before = state_.yaw_rad;
   state_ = impl_->unicycle.Step(state_, rec.command.yaw_rate_rad_per_s, dt_s_);
+  belief_ = control::PropagateBelief(impl_->follower.NextBelief(rec.command, belief_),
+                                     rec.command.yaw_rate_rad_per_s, config_.speed_m_per_s,
+                                     dt_s_);
+  belief_.mu_floor_per_s =
+      rec.command.flow_available ? control::MuFloorAfter(rec.command.mu_regulation_per_s, dt_s_)
+                                 : control::MuFloorAfter(belief_.mu_floor_per_s, dt_s_);
   impl_->times.control_ms += MsSince(t_control);
   ++step_;
 
@@ -337,6 +366,13 @@ StepRecord ClosedLoop2D::Step() {
     }
   }
   in_contact_ = rec.collision;
+  // A bounce turns the vehicle without a command; the gyro sees it, so the
+  // belief's heading turns with it (theta_dot = yaw rate).
+  if (rec.collision && belief_.valid) {
+    const double unexplained =
+        WrapPi(state_.yaw_rad - yaw_before - rec.command.yaw_rate_rad_per_s * dt_s_);
+    belief_.theta_rad = WrapTwoPi(belief_.theta_rad + unexplained);
+  }
 
   state_.yaw_rad = WrapPi(state_.yaw_rad);
   rec.step = step_;

@@ -46,6 +46,14 @@ struct SimConfig {
   /// Section 3 form; false: they are fed to the controller as measured zeros
   /// (what a controller unaware of the mask would do).
   bool missing_flow = true;
+  /// kappa's antipode policy: "auto" (the ideal sensor: kRequireBoth, its escaped rays
+  /// are measured zeros; the rendered one: kBelievedWall, docs/closed-loop.md), "both",
+  /// "one-sided" or "believed".
+  std::string antipode = "auto";
+  /// WallFollower2DParams::min_fit_coverage with missing_flow on (0: never hold).
+  double hold_coverage = 0.0;
+  /// WallFollower2DParams::limit_mu_drop with missing_flow on.
+  bool limit_mu_drop = true;
   // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
   std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
   std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().
@@ -70,6 +78,7 @@ struct StepRecord {
   double clearance_m = 0.0;       ///< Clearance at t_s before any bounce.
   bool collision = false;         ///< The disc touched a wall during this step.
   double valid_fraction = 1.0;    ///< Of the measurement the command came from.
+  control::WallBelief2D belief{};  ///< The belief the command was computed with.
 };
 
 /// The flow sensor of a 2D loop: the ideal one (exact translational flow at
@@ -146,7 +155,11 @@ class ClosedLoop2D {
   std::int64_t collisions_ = 0;
   std::int64_t contact_steps_ = 0;
   bool in_contact_ = false;
+  control::WallBelief2D belief_{};
 };
+
+/// The antipode policy a config resolves to (SimConfig::antipode).
+control::AntipodePolicy ResolveAntipodePolicy(const SimConfig& config);
 
 /// "left", "right", "auto".
 std::string WallSideName(control::WallSide side);

@@ -107,6 +107,17 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
     cv::line(img, fx(path.p_W[i - 1]), fx(path.p_W[i]), cv::Scalar(c[0], c[1], c[2]), 1,
              cv::LINE_AA, kShift);
   }
+  const cv::Scalar kMagenta(200, 0, 200), kTickGrey(150, 150, 150);
+  const double tick_m = std::max(0.25, 0.02 * std::max(hi.x() - lo.x(), hi.y() - lo.y()));
+  auto tick = [&](const Eigen::Vector2d& p, double dir, const cv::Scalar& colour, int width) {
+    const Eigen::Vector2d u(std::cos(dir), std::sin(dir));
+    cv::line(img, fx(p - 0.5 * tick_m * u), fx(p + 0.5 * tick_m * u), colour, width, cv::LINE_AA,
+             kShift);
+  };
+  for (const auto& t : path.ticks) {
+    if (t.has_true) tick(t.p_W, t.true_rad, kBlue, 3);
+    if (t.has_estimate) tick(t.p_W, t.estimate_rad, t.held ? kTickGrey : kMagenta, t.held ? 1 : 2);
+  }
   for (const auto& c : path.collisions_W) {
     const cv::Point2d q = px(c);
     cv::drawMarker(img, cv::Point(static_cast<int>(q.x), static_cast<int>(q.y)), kRed,
@@ -150,6 +161,16 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
   Text(img, "start", {key_x - 150, y_bar + 5}, 0.45, kGreen);
   Text(img, "end", {key_x - 95, y_bar + 5}, 0.45, kBlack);
   Text(img, "x collision", {key_x - 150, y_bar + 24}, 0.45, kRed);
+  if (!path.ticks.empty()) {
+    // Legend of the wall ticks, bottom centre.
+    const int lx = kSide + bar_px + 40, ly = y_bar - 4;
+    cv::line(img, {lx, ly}, {lx + 22, ly}, kBlue, 3, cv::LINE_AA);
+    Text(img, "nearest wall (true)", {lx + 28, ly + 5}, 0.42, kBlue);
+    cv::line(img, {lx, ly + 18}, {lx + 22, ly + 18}, kMagenta, 2, cv::LINE_AA);
+    Text(img, "wall from flow (believed)", {lx + 28, ly + 23}, 0.42, kMagenta);
+    cv::line(img, {lx + 215, ly + 18}, {lx + 237, ly + 18}, kTickGrey, 1, cv::LINE_AA);
+    Text(img, "held", {lx + 243, ly + 23}, 0.42, kTickGrey);
+  }
   return img;
 }
 

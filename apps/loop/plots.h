@@ -13,8 +13,18 @@
 
 namespace wallflow::loop {
 
+/// Wall directions at one point of the path (world frame, radians, lines: mod pi).
+struct WallTick {
+  Eigen::Vector2d p_W{0, 0};
+  bool has_true = false, has_estimate = false;
+  double true_rad = 0.0;       ///< The nearest wall's direction, from the scene.
+  double estimate_rad = 0.0;   ///< The wall direction the controller believes.
+  bool held = false;           ///< The estimate is the dead-reckoned belief (no data).
+};
+
 /// A flight path for the map, in the world frame (metres).
 struct MapPath {
+  std::vector<WallTick> ticks;           ///< Drawn as short lines centred on the path.
   std::vector<Eigen::Vector2d> p_W;      ///< Path points (possibly decimated), in time order.
   std::vector<double> t_s;               ///< Their times.
   std::vector<double> clearance_m;       ///< Clearance at each point (for clearance.png).
@@ -26,7 +36,9 @@ struct MapPath {
 /// Top view: wall segments (textureless ones in orange, others in dark grey),
 /// the path coloured by time (viridis: dark blue early, yellow late), collisions
 /// as red crosses, start (green) and end (black) with heading ticks, a scale
-/// bar, a colour key and a title. `textureless[s]` flags segment s.
+/// bar, a colour key and a title. `textureless[s]` flags segment s. Wall ticks:
+/// the true direction in blue, the believed one in magenta (dashed grey when held),
+/// with a legend.
 cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bool>& textureless,
                 const MapPath& path, const std::string& title);
 

@@ -37,6 +37,13 @@ namespace wallflow::loop {
 inline constexpr control::AntipodePolicy kRenderedSensorAntipodePolicy =
     control::AntipodePolicy::kOneSided;
 
+/// The closed loop's refinement of it (it keeps a belief of the wall it follows):
+/// kBelievedWall, one-sided except on the arc of the followed wall, the one place
+/// a missing ray is known to have hit a surface (docs/closed-loop.md, "gaps").
+/// Without a belief (the first steps, `sense`) it is kRenderedSensorAntipodePolicy.
+inline constexpr control::AntipodePolicy kRenderedLoopAntipodePolicy =
+    control::AntipodePolicy::kBelievedWall;
+
 struct RenderedSensorParams {
   /// Camera spec (vision/camera_model.h) and its placement in the body.
   std::string camera = "cylinder:360x48:60";

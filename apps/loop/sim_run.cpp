@@ -45,6 +45,9 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
   j["max_yaw_rate_rad_per_s"] = c.max_yaw_rate_rad_per_s;
   j["sensor"] = c.sensor;
   j["missing_flow"] = c.missing_flow;
+  j["antipode"] = c.antipode;
+  j["hold_coverage"] = c.hold_coverage;
+  j["limit_mu_drop"] = c.limit_mu_drop;
   if (c.sensor == "rendered") {
     j["camera"] = c.camera;
     j["flow_method"] = c.flow_method;
@@ -58,16 +61,23 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
 }
 
 std::string TrajectoryHeader() {
-  return "t,x,y,z,yaw,q,yaw_rate,mu,theta_r,cost,clearance,collision,valid_fraction,side\n";
+  return "t,x,y,z,yaw,q,yaw_rate,mu,theta_r,cost,clearance,collision,valid_fraction,side,"
+         "usable_fraction,flow_available,theta_fit,fit_coverage,mu_true,theta_true,mu_regulation,held\n";
 }
 
-std::string TrajectoryRow(const StepRecord& r) {
+std::string TrajectoryRow(const StepRecord& r, const WallGeometry& wall, double speed_m_per_s) {
   const auto& c = r.command;
-  return fmt::format("{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{:.6g},{}\n",
-                     r.t_s, r.p_WB.x(), r.p_WB.y(), r.p_WB.z(), r.yaw_rad, c.q,
-                     c.yaw_rate_rad_per_s, c.mu_per_s, c.theta_ref_rad, c.cost, r.clearance_m,
-                     r.collision ? 1 : 0, r.valid_fraction,
-                     c.side == control::WallSide::kRight ? "right" : "left");
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const double mu_true = wall.valid && speed_m_per_s > 0 ? speed_m_per_s / r.clearance_m : kNaN;
+  return fmt::format(
+      "{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{:.6g},{},"
+      "{:.6g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{}\n",
+      r.t_s, r.p_WB.x(), r.p_WB.y(), r.p_WB.z(), r.yaw_rad, c.q, c.yaw_rate_rad_per_s,
+      c.mu_per_s, c.theta_ref_rad, c.cost, r.clearance_m, r.collision ? 1 : 0,
+      r.valid_fraction, c.side == control::WallSide::kRight ? "right" : "left",
+      c.usable_fraction, c.flow_available ? 1 : 0, c.fit.ok ? c.fit.theta_rad : kNaN,
+      c.fit.coverage, mu_true, wall.valid ? wall.theta_rad : kNaN, c.mu_regulation_per_s,
+      c.held ? 1 : 0);
 }
 
 WallGeometry NearestWall(const render::Scene& scene, const Eigen::Vector2d& p_W, double height_m,
@@ -88,6 +98,10 @@ WallGeometry NearestWall(const render::Scene& scene, const Eigen::Vector2d& p_W,
   g.away_W = grad.normalized();
   const Eigen::Vector2d heading(std::cos(yaw_rad), std::sin(yaw_rad));
   g.heading_error_rad = std::asin(std::clamp(heading.dot(g.away_W), -1.0, 1.0));
+  // The wall lies along -away_W; its bearing in the body is that direction's
+  // angle minus the yaw, and theta = pi/2 - bearing (EQUATIONS.md (4)).
+  const double bearing = std::atan2(-g.away_W.y(), -g.away_W.x()) - yaw_rad;
+  g.theta_rad = WrapTwoPi(kPi / 2 - bearing);
   return g;
 }
 
@@ -166,6 +180,9 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
   std::string buffer;
   buffer.reserve(1 << 16);
   std::int64_t prev_collisions = 0;
+  // Wall ticks on the map: every 2 s, at most ~200 in all.
+  const double tick_every_s = std::max(2.0, config.duration_s / 200.0);
+  double next_tick_s = tick_every_s;
 
   for (std::int64_t k = 0; k < total; ++k) {
     if (options.should_stop && options.should_stop()) {
@@ -213,7 +230,7 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
     sum_usable += last.command.usable_fraction;
     if (!last.command.flow_available) ++no_flow_steps;
     if (last.step % options.log_every == 0) {
-      buffer += TrajectoryRow(last);
+      buffer += TrajectoryRow(last, wall, config.speed_m_per_s);
       if (buffer.size() > (1 << 16) - 512) {
         traj << buffer;
         buffer.clear();
@@ -226,6 +243,26 @@ nlohmann::ordered_json RunSim(const worlds::World& world, const SimConfig& confi
         events.push_back({{"t_s", last.t_s}, {"x", last.p_WB.x()}, {"y", last.p_WB.y()},
                           {"clearance_m", last.clearance_m}});
       }
+    }
+    if (options.write_map && last.t_s + 1e-9 >= next_tick_s) {
+      next_tick_s += tick_every_s;
+      WallTick t;
+      t.p_W = last.p_WB.head<2>();
+      if (wall.valid) {
+        t.has_true = true;
+        t.true_rad = std::atan2(wall.away_W.y(), wall.away_W.x()) + kPi / 2;
+      }
+      // The believed wall lies at body bearing pi/2 - theta (EQUATIONS.md (4)); its
+      // direction is a quarter turn from there. Held: the belief it steered on.
+      const auto& cmd = last.command;
+      const bool held = cmd.held && last.belief.valid;
+      if (held || cmd.fit.ok) {
+        const double theta = held ? last.belief.theta_rad : cmd.fit.theta_rad;
+        t.has_estimate = true;
+        t.held = held;
+        t.estimate_rad = last.yaw_rad + kPi - theta;
+      }
+      path.ticks.push_back(t);
     }
     if (last.step % map_stride == 0) {
       path.p_W.push_back(last.p_WB.head<2>());

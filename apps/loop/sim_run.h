@@ -31,6 +31,10 @@ struct WallGeometry {
   bool valid = false;              ///< false: no surface in range, or no horizontal gradient.
   Eigen::Vector2d away_W{0, 0};    ///< Unit gradient of the clearance field (away from the wall).
   double heading_error_rad = 0.0;  ///< asin(heading . away_W), in [-pi/2, pi/2].
+  /// The heading relative to that wall in the paper's left-wall convention
+  /// (EQUATIONS.md (4)): pi/2 minus the wall's body bearing, in [0, 2 pi).
+  /// 0: parallel with the wall on the left; pi: parallel with it on the right.
+  double theta_rad = 0.0;
 };
 
 /// From the scene's distance field at height_m (central differences at 1 mm).
@@ -43,7 +47,10 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& config);
 /// The header row of trajectory.csv.
 std::string TrajectoryHeader();
 /// One row of trajectory.csv: fixed precision, so identical runs give identical bytes.
-std::string TrajectoryRow(const StepRecord& rec);
+/// `wall` (the nearest wall at the row's pose) and `speed_m_per_s` give the true
+/// columns mu_true = speed / clearance and theta_true (NaN when unknown).
+std::string TrajectoryRow(const StepRecord& rec, const WallGeometry& wall = {},
+                          double speed_m_per_s = 0.0);
 
 /// Runs the loop to config.duration_s (or until should_stop) and writes the
 /// outputs. Throws (before creating anything) on a bad config, an unknown or

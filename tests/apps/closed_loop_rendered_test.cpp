@@ -171,5 +171,55 @@ TEST(ClosedLoopRendered, MissingFlowOffFeedsZerosWhereTheMaskRemovesSamples) {
   }
 }
 
+
+TEST(ClosedLoopRendered, TheFollowedWallGoingTexturelessIsNotMistakenForTheFarWalls) {
+  // `gaps` from its start: 1 m from the south wall, whose textureless stretch
+  // (x in [5, 10]) begins 4 m ahead, across from the north wall's (x in [5.8, 12]).
+  // With the one-sided antipode sum and the free mu (the loop before
+  // docs/closed-loop.md's "gaps" analysis) the textureless rays' pairs carry only
+  // the far walls' flow: mu drops to ~0.1 (true 0.5-1), the distance regulation
+  // turns in and the vehicle touches the south wall at t = 10.05 s. With the
+  // believed-wall antipode policy and the kinematic bound on mu it flies past.
+  // The reference is the scene's clearance (ground truth), not the program's
+  // output; kMargin_m is far below the 0.6-0.7 m the fixed loop keeps here.
+  constexpr double kMargin_m = 0.35;
+  const worlds::World world = worlds::MakeBuiltinWorld("gaps");
+  for (bool fixed : {true, false}) {
+    SimConfig c = RenderedConfig("gaps", 14.0);
+    if (!fixed) {
+      c.antipode = "one-sided";
+      c.limit_mu_drop = false;
+    }
+    ClosedLoop2D loop(world, c);
+    double min_c = 1e9;
+    for (std::int64_t k = 0; k < loop.steps_total(); ++k) {
+      min_c = std::min(min_c, loop.Step().clearance_m);
+    }
+    if (fixed) {
+      EXPECT_EQ(loop.collisions(), 0);
+      EXPECT_GT(min_c, kMargin_m);
+    } else {
+      EXPECT_GE(loop.collisions(), 1) << "the old policy should reproduce the contact";
+    }
+  }
+}
+
+TEST(ClosedLoopRendered, AntipodePolicyNamesResolveAndBadOnesAreRejected) {
+  SimConfig c;
+  c.sensor = "rendered";
+  EXPECT_EQ(ResolveAntipodePolicy(c), kRenderedLoopAntipodePolicy);
+  c.sensor = "ideal";
+  EXPECT_EQ(ResolveAntipodePolicy(c), control::AntipodePolicy::kRequireBoth);
+  c.antipode = "one-sided";
+  EXPECT_EQ(ResolveAntipodePolicy(c), control::AntipodePolicy::kOneSided);
+  c.antipode = "believed";
+  EXPECT_EQ(ResolveAntipodePolicy(c), control::AntipodePolicy::kBelievedWall);
+  c.antipode = "sideways";
+  EXPECT_THROW(ValidateSimConfig(c), std::invalid_argument);
+  c.antipode = "auto";
+  c.hold_coverage = 1.5;
+  EXPECT_THROW(ValidateSimConfig(c), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace wallflow::loop

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "apps/loop/plots.h"
 #include "apps/loop/sim_run.h"
 #include "worlds/world.h"
 
@@ -159,6 +161,81 @@ TEST(ClosedLoop, CollisionsAreCountedAndTheRunGoesOn) {
   }
   EXPECT_TRUE(touched);
   EXPECT_EQ(loop.collisions(), 1);
+}
+
+
+TEST(ClosedLoop, TrueWallColumnsMatchTheLongWallsGeometry) {
+  // long_wall is the line y = 0. From (x, -d) with yaw psi the wall lies at body
+  // bearing pi/2 - psi, so the paper's theta (EQUATIONS.md (4)) is psi, and the true
+  // mu is v / d. NearestWall differentiates the scene's distance field at 1 mm:
+  // exact for a plane up to rounding of the point queries (kTol).
+  constexpr double kTol = 1e-6;
+  const worlds::World world = worlds::MakeBuiltinWorld("long_wall");
+  SimConfig c;
+  c.world = "long_wall";
+  c.sensor = "ideal";
+  const ClosedLoop2D loop(world, c);
+  for (double yaw : {0.0, 0.3, -0.4, 2.9}) {
+    for (double d : {0.5, 1.7}) {
+      const WallGeometry g = NearestWall(loop.scene(), {-40.0, -d}, 1.0, yaw, d);
+      ASSERT_TRUE(g.valid);
+      EXPECT_NEAR(std::remainder(g.theta_rad - yaw, 2 * M_PI), 0.0, kTol) << yaw << " " << d;
+      EXPECT_NEAR(g.away_W.y(), -1.0, kTol);
+      StepRecord r;
+      r.clearance_m = d;
+      const std::string row = TrajectoryRow(r, g, 0.5);
+      // mu_true and theta_true are the 19th and 20th columns.
+      std::vector<std::string> cols;
+      std::stringstream ss(row);
+      for (std::string x; std::getline(ss, x, ',');) cols.push_back(x);
+      ASSERT_GE(cols.size(), 20u);
+      EXPECT_NEAR(std::stod(cols[18]), 0.5 / d, 1e-5);
+      EXPECT_NEAR(std::stod(cols[19]), g.theta_rad, 1e-5);
+    }
+  }
+  // The header names the columns in the same order.
+  EXPECT_THAT(TrajectoryHeader(), HasSubstr(",mu_true,theta_true,"));
+}
+
+
+TEST(ClosedLoop, MapTicksAreDrawnAlongTheGivenWallDirections) {
+  // DrawMap with one tick against the same map without it: the changed pixels above
+  // the legend strip form a short line whose principal axis must be the tick's
+  // direction (image y points down, so the angle flips sign). kTolDeg: a 3-px-wide
+  // anti-aliased line of ~20 px length has its axis to within ~2 deg.
+  constexpr double kTolDeg = 3.0;
+  const std::vector<render::Segment2> walls = {
+      {{0, 0}, {10, 0}, 0}, {{10, 0}, {10, 10}, 0}, {{10, 10}, {0, 10}, 0}, {{0, 10}, {0, 0}, 0}};
+  MapPath path;
+  path.p_W = {{2, 2}, {8, 8}};
+  path.t_s = {0, 1};
+  path.start_W = {2, 2};
+  path.end_W = {8, 8};
+  const cv::Mat plain = DrawMap(walls, {}, path, "t");
+  for (bool estimate : {false, true}) {
+    for (double dir : {0.3, 1.2, -0.7}) {
+      MapPath with = path;
+      WallTick t;
+      t.p_W = {5, 3};
+      (estimate ? t.has_estimate : t.has_true) = true;
+      (estimate ? t.estimate_rad : t.true_rad) = dir;
+      with.ticks = {t};
+      const cv::Mat img = DrawMap(walls, {}, with, "t");
+      double n = 0, mx = 0, my = 0, sxx = 0, syy = 0, sxy = 0;
+      for (int y = 0; y < img.rows - 70; ++y) {
+        for (int x = 0; x < img.cols; ++x) {
+          if (img.at<cv::Vec3b>(y, x) == plain.at<cv::Vec3b>(y, x)) continue;
+          n += 1, mx += x, my += y, sxx += double(x) * x, syy += double(y) * y, sxy += double(x) * y;
+        }
+      }
+      ASSERT_GT(n, 10) << "no tick drawn";
+      mx /= n, my /= n;
+      const double cxx = sxx / n - mx * mx, cyy = syy / n - my * my, cxy = sxy / n - mx * my;
+      const double axis = 0.5 * std::atan2(2 * cxy, cxx - cyy);  // image frame
+      const double err = std::remainder(-axis - dir, M_PI) * 180 / M_PI;
+      EXPECT_LT(std::abs(err), kTolDeg) << "estimate=" << estimate << " dir=" << dir;
+    }
+  }
 }
 
 }  // namespace

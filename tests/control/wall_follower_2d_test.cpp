@@ -547,5 +547,183 @@ TEST(WallFollower2D, BadParametersThrowNamingThem) {
   expect_throw_naming(p, "min_mu_per_s");
 }
 
+
+// ------------------------------------------- masked followed wall (docs/closed-loop.md)
+
+namespace masked {
+
+// Translational flow of a static point at range r, bearing a, for forward motion at
+// v: a_dot = (v / r) sin a (anticlockwise positive). Two infinite parallel walls,
+// y = +y_left and y = -y_right, the vehicle at (x, 0) with yaw; rays that hit a wall
+// inside [gap_lo, gap_hi] in x are textureless (valid = 0).
+CircleFlow CorridorFlow(const BearingGrid& grid, double x, double yaw, double v, double y_left,
+                        double y_right, double gap_lo, double gap_hi, bool gap_left,
+                        bool gap_right) {
+  CircleFlow f(grid.size());
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const double a = grid.alpha_rad(i);
+    const double psi = yaw + a;
+    const bool left = std::sin(psi) > 0;
+    const double r = (left ? y_left : y_right) / std::abs(std::sin(psi));
+    const double hit_x = x + r * std::cos(psi);
+    f.flow_rad_per_s[i] = v / r * std::sin(a);
+    const bool masked = left ? gap_left : gap_right;
+    f.valid[i] = (masked && hit_x > gap_lo && hit_x < gap_hi) ? 0 : 1;
+  }
+  return f;
+}
+
+}  // namespace masked
+
+TEST(KappaBelievedWall, DropsPairsWhoseMissingMemberHitTheBelievedWall) {
+  // Corridor: left wall at 1 m (followed), right wall at 3 m, a textureless stretch on
+  // the left wall only. Exact kappa = (mu_l - mu_r) sin a sin(a + theta) (the left wall
+  // with heading theta plus the right wall, heading theta + pi). kBelievedWall must keep
+  // every surviving pair exact and drop exactly the pairs with a textureless left
+  // member; kOneSided keeps those with the right wall's flow alone (-mu_r sin a sin(a + t)).
+  constexpr double kTol = 1e-12;  // sums of two doubles
+  const BearingGrid grid(80);
+  const double v = 0.5, yl = 1.0, yr = 3.0, yaw = 0.15;
+  const CircleFlow f = masked::CorridorFlow(grid, 0.0, yaw, v, yl, yr, -1.0, 2.0, true, false);
+  const WallBelief2D belief{true, yaw, v / yl};
+  const ExtendedFlow b = Kappa(f, AntipodePolicy::kBelievedWall, &belief);
+  const ExtendedFlow o = Kappa(f, AntipodePolicy::kOneSided);
+  std::size_t dropped = 0;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const double a = grid.alpha_rad(i);
+    const double exact = (v / yl - v / yr) * std::sin(a) * std::sin(a + yaw);
+    const bool pair_complete = f.valid[i] && f.valid[grid.antipode(i)];
+    if (pair_complete) {
+      EXPECT_TRUE(b.valid[i]);
+      EXPECT_NEAR(b.kappa[i], exact, kTol) << "i=" << i;
+    } else {
+      // The missing member is on the left wall, which is the believed one.
+      EXPECT_FALSE(b.valid[i]) << "i=" << i;
+      ++dropped;
+      ASSERT_TRUE(o.valid[i]);
+      EXPECT_NEAR(o.kappa[i], -v / yr * std::sin(a) * std::sin(a + yaw), kTol) << "i=" << i;
+    }
+  }
+  EXPECT_GT(dropped, 0u);
+  // Without a belief it is kOneSided, bit for bit.
+  const ExtendedFlow nb = Kappa(f, AntipodePolicy::kBelievedWall, nullptr);
+  EXPECT_EQ(nb.kappa, o.kappa);
+  EXPECT_EQ(nb.valid, o.valid);
+}
+
+TEST(KappaBelievedWall, KeepsTheOneSidedSumWhereTheMissingRayEscaped) {
+  // The paper's Section 3 scene through a camera: one wall, the other half of the
+  // circle is sky (unmeasured). The missing members lie off the believed wall's arc,
+  // so every pair is one-sided and kappa is the exact single-wall kappa.
+  constexpr double kTol = 1e-15;
+  const BearingGrid grid(80);
+  for (double theta : {0.0, 0.4, 2.8}) {
+    CircleFlow f = SingleWallCircleFlow(grid, theta, 0.7);
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      if (!(std::sin(grid.alpha_rad(i) + theta) > 0)) f.valid[i] = 0;  // sky
+    }
+    const WallBelief2D belief{true, theta + 0.2, 0.6};  // a belief need not be exact
+    const ExtendedFlow b = Kappa(f, AntipodePolicy::kBelievedWall, &belief);
+    for (std::size_t i = 0; i < grid.size(); ++i) {
+      const double a = grid.alpha_rad(i);
+      // Pairs whose wall ray lies within 0.2 rad of the arc's ends may be dropped
+      // (the belief is 0.2 off); every other pair must be kept and exact.
+      if (std::abs(std::sin(a + theta)) < std::sin(0.25)) continue;
+      ASSERT_TRUE(b.valid[i]) << "theta=" << theta << " i=" << i;
+      EXPECT_NEAR(b.kappa[i], 0.7 * std::sin(a) * std::sin(a + theta), kTol);
+    }
+  }
+}
+
+TEST(FitSingleWall, ExactOnAnyMaskAndCoverageIsOneOnTheFullCircle) {
+  // The basis sin^2 a, sin a cos a is a trig polynomial of degree 2: its Gram matrix
+  // on 80 equally spaced points equals the integrals (3 pi / 4, pi / 4) to rounding.
+  constexpr double kTol = 1e-12;
+  const BearingGrid grid(80);
+  std::mt19937 rng(5);
+  for (double theta : {0.1, 1.7, 3.5, 5.9}) {
+    const ExtendedFlow full =
+        Kappa(SingleWallCircleFlow(grid, theta, 0.8), AntipodePolicy::kRequireBoth);
+    const SingleWallFit f = FitSingleWall(grid, full);
+    ASSERT_TRUE(f.ok);
+    EXPECT_NEAR(f.mu_per_s, 0.8, kTol);
+    EXPECT_NEAR(std::remainder(f.theta_rad - theta, 2 * kPi), 0.0, kTol);
+    EXPECT_NEAR(f.coverage, 1.0, kTol);
+    ExtendedFlow part = full;
+    part.valid = RandomSymmetricMask(grid, rng, 0.3);
+    const SingleWallFit g = FitSingleWall(grid, part);
+    ASSERT_TRUE(g.ok);
+    EXPECT_NEAR(g.mu_per_s, 0.8, kTol);
+    EXPECT_NEAR(std::remainder(g.theta_rad - theta, 2 * kPi), 0.0, kTol);
+    EXPECT_LT(g.coverage, 1.0);
+    EXPECT_GT(g.coverage, 0.0);
+  }
+  // Only the samples within 20 deg of the heading and the tail: sin^4 over that set is
+  // ~4 int_0^0.35 a^4 da, about 3e-3 of the full circle's 3 pi / 4.
+  ExtendedFlow narrow = Kappa(SingleWallCircleFlow(grid, 0.3, 1.0), AntipodePolicy::kRequireBoth);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    narrow.valid[i] = std::abs(std::sin(grid.alpha_rad(i))) < std::sin(20 * kPi / 180) ? 1 : 0;
+  }
+  EXPECT_LT(FitSingleWall(grid, narrow).coverage, 0.02);
+}
+
+TEST(PropagateBelief, TracksTheUnicycleBesideAStraightWall) {
+  // Independent reference: the exact-arc unicycle (control/unicycle.h) in the world,
+  // wall y = 0 on the left of a vehicle heading +x at y = -d0: theta = yaw, d = -y.
+  constexpr double kTol = 1e-9;  // both integrate the same arc exactly; rounding over 400 steps
+  const double v = 0.5, dt = 0.05;
+  const Unicycle uni(v);
+  for (double omega : {0.0, 0.3, -0.8}) {
+    UnicycleState s;
+    s.p_W = {0.0, -1.5};
+    s.yaw_rad = 0.2;
+    WallBelief2D b{true, 0.2, v / 1.5};
+    for (int k = 0; k < 40; ++k) {
+      s = uni.Step(s, omega, dt);
+      b = PropagateBelief(b, omega, v, dt);
+    }
+    EXPECT_NEAR(v / b.mu_per_s, -s.p_W.y(), kTol) << "omega=" << omega;
+    EXPECT_NEAR(std::remainder(b.theta_rad - s.yaw_rad, 2 * kPi), 0.0, kTol);
+  }
+  const WallBelief2D none{};
+  EXPECT_FALSE(PropagateBelief(none, 0.1, v, dt).valid);
+}
+
+TEST(WallFollower2D, TooLittleDataSteersOnTheBelievedWallsClosedForm) {
+  // The followed wall is masked except within 20 deg of the heading and the tail:
+  // coverage ~3e-3 < 0.3, so the command is eq (7) on the believed wall's full flow,
+  // i.e. the closed form q(theta_b; theta_r) with theta_r = atan(k (mu_r - mu_b)).
+  constexpr double kTol = 1e-12;  // the 80-point rule integrates eq (7) exactly here
+  const BearingGrid grid(80);
+  WallFollower2DParams p;
+  p.side = WallSide::kLeft;
+  p.derivative_form = DerivativeForm::kPaperTan;
+  p.mu_ref_per_s = 0.5;
+  p.min_fit_coverage = 0.3;
+  const WallFollower2D wf(p);
+  CircleFlow f = SingleWallCircleFlow(grid, 0.1, 0.5);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(20 * kPi / 180)) f.valid[i] = 0;
+  }
+  const WallBelief2D belief{true, 0.25, 0.4};
+  const Command2D c = wf.Update(f, &belief);
+  ASSERT_TRUE(c.held);
+  ASSERT_TRUE(c.flow_available);
+  EXPECT_NEAR(c.mu_per_s, 0.4, kTol);
+  const double theta_r = std::atan(p.gain_k_s * (0.5 - 0.4));
+  EXPECT_NEAR(c.theta_ref_rad, theta_r, kTol);
+  EXPECT_NEAR(c.q, QClosedForm(0.25, theta_r), kTol);
+  EXPECT_LT(c.fit.coverage, 0.02) << "the measured fit is reported";
+  // The belief is not replaced by a held step; with full data it is the new fit.
+  EXPECT_EQ(wf.NextBelief(c, belief).theta_rad, belief.theta_rad);
+  const Command2D full = wf.Update(SingleWallCircleFlow(grid, 0.1, 0.5), &belief);
+  EXPECT_FALSE(full.held);
+  const WallBelief2D next = wf.NextBelief(full, belief);
+  EXPECT_NEAR(next.theta_rad, 0.1, kTol);
+  EXPECT_NEAR(next.mu_per_s, 0.5, kTol);
+  // Without a belief (or with min_fit_coverage 0) the measured flow is used as before.
+  EXPECT_FALSE(wf.Update(f).held);
+}
+
 }  // namespace
 }  // namespace wallflow::control
