@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/loop/closed_loop.h"
+#include "apps/loop/plots.h"
 #include "apps/loop/progress.h"
 #include "apps/loop/rendered_sensor.h"
 #include "apps/loop/video_overlay.h"
@@ -469,6 +470,25 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
                        s.fit_ok ? 1 : 0);
   }
   WriteFileAtomic(out.Path("commands.csv"), csv);
+  {
+    std::vector<double> t, q, gz, fz, res;
+    for (const VideoStep& st : result.steps) {
+      t.push_back(st.t_s);
+      q.push_back(st.command.q);
+      const Eigen::Vector3d g_C = rig.R_BC.transpose() * st.gyro_w_WB_B;
+      gz.push_back(g_C.z());
+      fz.push_back(st.flow_w_C.z());
+      res.push_back(st.residual_w_C.norm());
+    }
+    WriteFileAtomic(out.Path("timeseries.png"),
+                    EncodePng(DrawTimeSeries(t, {q, gz, fz, res},
+                                             {"q (rad/s)", "gyro z_C (rad/s)", "flow rotation z_C (rad/s)",
+                                              "|residual rotation| (rad/s)"},
+                                             {}, "rad/s",
+                                             fmt::format("{}: q, gyro and the flow's rotation, offset {:.3f} s",
+                                                         std::filesystem::path(config.video).filename().string(),
+                                                         offset))));
+  }
 
   result.wall_time_s = SecondsSince(t_start);
   result.frames_per_s = static_cast<double>(records.size()) / result.wall_time_s;
