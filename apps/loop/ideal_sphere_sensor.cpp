@@ -43,7 +43,7 @@ IdealSphereSensor::IdealSphereSensor(const render::Scene& scene,
 }
 
 double AddSphereFlowNoise(control::SphereFlow& flow, double sigma_rad_per_s, double rel,
-                          std::mt19937_64& rng) {
+                          std::mt19937_64& rng, std::span<const Eigen::Vector3d> rays) {
   const std::size_t n = flow.grid.size();
   double sigma = sigma_rad_per_s;
   if (rel > 0.0) {
@@ -61,7 +61,7 @@ double AddSphereFlowNoise(control::SphereFlow& flow, double sigma_rad_per_s, dou
     const std::size_t na = flow.grid.n_azimuth();
     for (std::size_t k = 0; k < n; ++k) {
       if (!flow.valid[k]) continue;
-      const Eigen::Vector3d g = flow.grid.ray_B(k % na, k / na);
+      const Eigen::Vector3d g = rays.size() == n ? rays[k] : flow.grid.ray_B(k % na, k / na);
       Eigen::Vector3d e(noise(rng), noise(rng), noise(rng));
       flow.flow_B[k] += e - e.dot(g) * g;
     }
@@ -118,7 +118,7 @@ void IdealSphereSensor::FlowAndNoise(const Eigen::Vector3d& v_WB_B, std::mt19937
     m->flow.flow_B[k] = vision::TranslationalFlow(rays_S_[k], m->ranges_m[k], v_S);
   }
   m->noise_sigma_rad_per_s =
-      AddSphereFlowNoise(m->flow, params_.noise_sigma_rad_per_s, params_.noise_rel, rng);
+      AddSphereFlowNoise(m->flow, params_.noise_sigma_rad_per_s, params_.noise_rel, rng, rays_S_);
 }
 
 IdealSphereMeasurement IdealSphereSensor::Measure(const Eigen::Matrix3d& R_WB,

@@ -39,9 +39,10 @@ struct IdealSphereMeasurement {
 /// Adds Gaussian noise to the valid samples of `flow` (vectors in the grid's frame):
 /// per component, projected onto the tangent plane at the sample's ray, sigma =
 /// sigma_rad_per_s, or rel times the mean |flow| over the valid samples with nonzero
-/// flow when rel > 0, drawn from rng in sample order. Returns the sigma applied.
+/// flow when rel > 0, drawn from rng in sample order. rays: the grid's unit rays in
+/// sample order if precomputed (empty: computed here). Returns the sigma applied.
 double AddSphereFlowNoise(control::SphereFlow& flow, double sigma_rad_per_s, double rel,
-                          std::mt19937_64& rng);
+                          std::mt19937_64& rng, std::span<const Eigen::Vector3d> rays = {});
 
 /// For every grid sample the body ray R_BS ray_S(a_i, b_j), rotated into the world
 /// by R_WB from p_WB, is cast; the flow is -(v - (v.g) g) / r in S (vision/

@@ -60,7 +60,9 @@ struct Pose {
 // - flow: RMS difference over the samples valid in both, relative to the RMS ideal
 //   flow, below kFlowRelRms = 0.5;
 // - commanded yaw rate on straight steps: within kRateAbs = 0.25 rad/s (the ideal
-//   commands there are 0.3-0.6 rad/s).
+//   commands there are 0.35-0.69 rad/s). Measured 0.07, 0.15 and 0.245 rad/s apart:
+//   no margin on the third pose; docs/paper-3d.md says so. The rendered commands are
+//   the smaller (DIS underestimates the small flow of far, blurred walls).
 // - the commanded PITCH rate is not within that bound (not met, docs/paper-3d.md):
 //   measured on the straight steps below 0.19, 0.29 and 0.60 rad/s apart (ideal 0.53,
 //   0.19, 1.08); it is printed, not asserted.
@@ -135,7 +137,8 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
     ASSERT_TRUE(wi.flow_available && wr.flow_available);
     ASSERT_TRUE(ti.flow_available && tr.flow_available);
     EXPECT_NEAR(wr.rate_rad_per_s, wi.rate_rad_per_s, kRateAbs) << "yaw rate";
-    std::printf("pitch rate: rendered %+.3f ideal %+.3f rad/s\n", tr.rate_rad_per_s, ti.rate_rad_per_s);
+    std::printf("yaw rate: rendered %+.3f ideal %+.3f; pitch rate: rendered %+.3f ideal %+.3f rad/s\n",
+                wr.rate_rad_per_s, wi.rate_rad_per_s, tr.rate_rad_per_s, ti.rate_rad_per_s);
   }
 }
 
