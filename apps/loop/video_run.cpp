@@ -257,6 +257,19 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
                                             config.camera, rig.model.width(), rig.model.height(),
                                             config.video, reader.width(), reader.height()));
   }
+  // A log that cannot cover the clip at any searched offset fails now, not after the flow.
+  if (!config.time_offset_s && reader.duration_s() > 0 && reader.fps() > 0) {
+    const double last_s = reader.duration_s() - 2.0 / reader.fps();  // Conservative last frame time.
+    const double lo = std::max(config.offset_center_s - config.offset_search_s, gyro.t_begin_s());
+    const double hi = std::min(config.offset_center_s + config.offset_search_s, gyro.t_end_s() - last_s);
+    if (last_s > 0 && !(lo <= hi)) {
+      throw std::runtime_error(fmt::format(
+          "{}: the gyro log ({:.6g} .. {:.6g} s) does not cover the video '{}' ({:.6g} s long) at any time "
+          "offset in {:.6g} .. {:.6g} s",
+          gyro.source(), gyro.t_begin_s(), gyro.t_end_s(), config.video, reader.duration_s(),
+          config.offset_center_s - config.offset_search_s, config.offset_center_s + config.offset_search_s));
+    }
+  }
   vision::CameraFlow camera_flow(rig.model,
                                  vision::MakeFlowEstimator(config.flow_method, {config.flow_threads}),
                                  config.camera_flow);

@@ -62,6 +62,8 @@ TEST_F(VideoCli, GyroLogNotCoveringTheVideo) {
   const std::string g = Write("short.csv", "0,0,0,0\n0.02,0,0,0\n");
   ExpectFailure(Args(kVideo, kCamera, g), {"short.csv", "does not cover"});
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--time-offset 100"), {"karma-gyro.csv", "does not cover"});
+  // Auto offset: found before any flow is computed (this would take ~40 s otherwise).
+  ExpectFailure(Args(kVideo, kCamera, g, "--time-offset auto"), {"short.csv", "does not cover"});
 }
 
 TEST_F(VideoCli, CameraOfAnotherSize) {
