@@ -89,10 +89,12 @@ void Run(const SimArgs& a) {
 
   c.antipode = a.antipode;
   c.hold_coverage = loop::ParseFinite(a.hold_coverage, "--hold-coverage");
-  if (a.mu_drop != "limit" && a.mu_drop != "free") {
-    throw std::invalid_argument("--mu-drop: expected limit or free, got '" + a.mu_drop + "'");
+  if (a.mu_drop != "limit" && a.mu_drop != "free" && a.mu_drop != "limit-lambda") {
+    throw std::invalid_argument("--mu-drop: expected limit, limit-lambda or free, got '" +
+                                a.mu_drop + "'");
   }
-  c.limit_mu_drop = a.mu_drop == "limit";
+  c.limit_mu_drop = a.mu_drop != "free";
+  c.lambda_on_regulated_mu = a.mu_drop == "limit-lambda";
 
   loop::SimRunOptions o;
   o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
@@ -198,8 +200,8 @@ void AddSimCommand(CLI::App& app) {
                   "steers on its believed wall (0: never)")
       ->capture_default_str();
   sub->add_option("--mu-drop", a->mu_drop,
-                  "With --missing-flow on: limit (distance regulation on mu bounded by d' <= d + v dt) "
-                  "or free")
+                  "With --missing-flow on: limit (distance regulation on mu bounded by d' <= d + v dt), "
+                  "limit-lambda (lambda normalised by it too, experimental) or free")
       ->capture_default_str();
   sub->add_flag("--video", a->video,
                 "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");

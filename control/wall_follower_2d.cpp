@@ -400,9 +400,11 @@ Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* bel
 
   if (!std::isfinite(cmd.mu_per_s) || cmd.mu_per_s <= params_.min_mu_per_s) return cmd;
 
+  const double lambda_scale =
+      params_.lambda_on_regulated_mu ? cmd.mu_regulation_per_s : cmd.mu_per_s;
   std::vector<double> lambda(grid.size(), 0.0);
   for (std::size_t i = 0; i < grid.size(); ++i) {
-    if (ext.valid[i]) lambda[i] = ext.kappa[i] / cmd.mu_per_s;
+    if (ext.valid[i]) lambda[i] = ext.kappa[i] / lambda_scale;
   }
   auto eval = [&](double theta_ref) {
     return EvaluateReference(grid, lambda, ext.valid, theta_ref, params_.derivative_form,

@@ -183,6 +183,10 @@ struct WallFollower2DParams {
   /// Distance regulation on the kinematically bounded mu: theta_r uses
   /// max(mu, belief->mu_floor_per_s) when a belief is given (Command2D::mu_regulation_per_s).
   bool limit_mu_drop = false;
+  /// Eq (3) normalised by the regulated mu instead of the measured one (with
+  /// limit_mu_drop: lambda = kappa / max(mu, floor)). Experimental, off by default
+  /// (docs/closed-loop.md, "Mechanism 3").
+  bool lambda_on_regulated_mu = false;
 };
 
 /// One control update.

@@ -230,6 +230,7 @@ struct ClosedLoop2D::Impl {
     p.antipode_policy = ResolveAntipodePolicy(c);
     p.min_fit_coverage = c.missing_flow ? c.hold_coverage : 0.0;
     p.limit_mu_drop = c.missing_flow && c.limit_mu_drop;
+    p.lambda_on_regulated_mu = p.limit_mu_drop && c.lambda_on_regulated_mu;
     return p;
   }
 

@@ -54,6 +54,8 @@ struct SimConfig {
   double hold_coverage = 0.0;
   /// WallFollower2DParams::limit_mu_drop with missing_flow on.
   bool limit_mu_drop = true;
+  /// WallFollower2DParams::lambda_on_regulated_mu (with limit_mu_drop; experimental).
+  bool lambda_on_regulated_mu = false;
   // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
   std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
   std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().

@@ -48,6 +48,7 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
   j["antipode"] = c.antipode;
   j["hold_coverage"] = c.hold_coverage;
   j["limit_mu_drop"] = c.limit_mu_drop;
+  j["lambda_on_regulated_mu"] = c.lambda_on_regulated_mu;
   if (c.sensor == "rendered") {
     j["camera"] = c.camera;
     j["flow_method"] = c.flow_method;

@@ -725,5 +725,55 @@ TEST(WallFollower2D, TooLittleDataSteersOnTheBelievedWallsClosedForm) {
   EXPECT_FALSE(wf.Update(f).held);
 }
 
+
+TEST(MuFloorAfter, IsTheMuOfFlyingStraightAwayFromTheWall) {
+  // The fastest the distance to a wall can grow is v (flying straight away from it):
+  // d' = d + v dt, so the floor is exactly v / (d + v dt).
+  constexpr double kRel = 1e-15;
+  for (double v : {0.3, 1.0}) {
+    for (double d : {0.4, 2.0, 9.0}) {
+      EXPECT_NEAR(MuFloorAfter(v / d, 0.05), v / (d + v * 0.05), kRel * v / d);
+    }
+  }
+  EXPECT_EQ(MuFloorAfter(0.0, 0.05), 0.0);
+  EXPECT_EQ(MuFloorAfter(-1.0, 0.05), 0.0);
+}
+
+TEST(WallFollower2D, RegulationUsesTheBoundedMuAndOptionallyNormalisesByIt) {
+  // A wall 4 m away measured (mu = 0.125) where the floor says at most 1.05 m
+  // (mu >= 0.476): theta_r must come from the floor; with lambda_on_regulated_mu,
+  // lambda = kappa / floor enters eq (7) (EvaluateReference, itself checked against
+  // the closed form above).
+  constexpr double kTol = 1e-12;
+  const BearingGrid grid(80);
+  const double mu = 0.125, floor = 0.5 / 1.05;
+  WallFollower2DParams p;
+  p.side = WallSide::kLeft;
+  p.mu_ref_per_s = 0.5;
+  p.limit_mu_drop = true;
+  const CircleFlow f = SingleWallCircleFlow(grid, 0.2, mu);
+  WallBelief2D b;
+  b.mu_floor_per_s = floor;
+  for (bool normalise : {false, true}) {
+    p.lambda_on_regulated_mu = normalise;
+    const WallFollower2D wf(p);
+    const Command2D c = wf.Update(f, &b);
+    EXPECT_NEAR(c.mu_per_s, mu, kTol);
+    EXPECT_NEAR(c.mu_regulation_per_s, floor, kTol);
+    const double theta_r = std::atan(p.gain_k_s * (0.5 - floor));
+    EXPECT_NEAR(c.theta_ref_rad, theta_r, kTol);
+    const ExtendedFlow k = Kappa(f, AntipodePolicy::kRequireBoth);
+    std::vector<double> lambda(grid.size());
+    for (std::size_t i = 0; i < grid.size(); ++i) lambda[i] = k.kappa[i] / (normalise ? floor : mu);
+    const CostAndCommand ref = EvaluateReference(grid, lambda, k.valid, theta_r,
+                                                 p.derivative_form, p.tan_regularization);
+    EXPECT_NEAR(c.q, ref.q, kTol) << "normalise=" << normalise;
+    // Without the bound the measured mu regulates.
+    p.limit_mu_drop = false;
+    EXPECT_NEAR(WallFollower2D(p).Update(f, &b).mu_regulation_per_s, mu, kTol);
+    p.limit_mu_drop = true;
+  }
+}
+
 }  // namespace
 }  // namespace wallflow::control
