@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include "control/circle_flow.h"
@@ -121,5 +122,18 @@ class RenderedSensor2D {
   std::unique_ptr<vision::GyroModel> gyro_;
   std::optional<render::RenderedFrame> previous_;
 };
+
+/// Adds the rendered sensor's settings to a run's config JSON (summary.json), for
+/// any config with these members (the 2D SimConfig and the 3D Sim3DConfig).
+template <class Config>
+void AddRenderedSensorJson(const Config& c, nlohmann::ordered_json& j) {
+  j["camera"] = c.camera;
+  j["flow_method"] = c.flow_method;
+  j["flow_threads"] = c.flow_threads;
+  j["image_noise_grey_levels"] = c.image_noise_grey_levels;
+  j["gyro_noise_rad_per_s"] = c.gyro_noise_rad_per_s;
+  j["gyro_bias_rad_per_s"] = {c.gyro_bias_rad_per_s.x(), c.gyro_bias_rad_per_s.y(),
+                              c.gyro_bias_rad_per_s.z()};
+}
 
 }  // namespace wallflow::loop

@@ -160,15 +160,7 @@ nlohmann::ordered_json Sim3DConfigJson(const Sim3DConfig& c) {
   j["radius_m"] = c.radius_m;
   j["max_pitch_rad"] = c.max_pitch_rad;
   j["sensor"] = c.sensor;
-  if (c.sensor == "rendered") {
-    j["camera"] = c.camera;
-    j["flow_method"] = c.flow_method;
-    j["flow_threads"] = c.flow_threads;
-    j["image_noise_grey_levels"] = c.image_noise_grey_levels;
-    j["gyro_noise_rad_per_s"] = c.gyro_noise_rad_per_s;
-    j["gyro_bias_rad_per_s"] = {c.gyro_bias_rad_per_s.x(), c.gyro_bias_rad_per_s.y(),
-                                c.gyro_bias_rad_per_s.z()};
-  }
+  if (c.sensor == "rendered") AddRenderedSensorJson(c, j);
   return j;
 }
 

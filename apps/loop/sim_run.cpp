@@ -49,15 +49,7 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
   j["hold_coverage"] = c.hold_coverage;
   j["limit_mu_drop"] = c.limit_mu_drop;
   j["lambda_on_regulated_mu"] = c.lambda_on_regulated_mu;
-  if (c.sensor == "rendered") {
-    j["camera"] = c.camera;
-    j["flow_method"] = c.flow_method;
-    j["flow_threads"] = c.flow_threads;
-    j["image_noise_grey_levels"] = c.image_noise_grey_levels;
-    j["gyro_noise_rad_per_s"] = c.gyro_noise_rad_per_s;
-    j["gyro_bias_rad_per_s"] = {c.gyro_bias_rad_per_s.x(), c.gyro_bias_rad_per_s.y(),
-                                c.gyro_bias_rad_per_s.z()};
-  }
+  if (c.sensor == "rendered") AddRenderedSensorJson(c, j);
   return j;
 }
 
