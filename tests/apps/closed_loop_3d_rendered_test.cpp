@@ -51,6 +51,21 @@ struct Pose {
   double yaw, pitch, yaw_rate, pitch_rate;
 };
 
+// One rendered measurement of the step from pose q (its rates held over dt_s).
+void MeasureStep(RenderedSphereSensor& rendered, const control::Vehicle3D& vehicle, const Pose& q,
+                 double dt_s) {
+  const control::Vehicle3DState s0{q.p_W, q.yaw, q.pitch};
+  const control::Vehicle3DState s1 = vehicle.Step(s0, {q.yaw_rate, q.pitch_rate}, dt_s);
+  const Eigen::Matrix3d R0 = control::Vehicle3D::Orientation_WB(s0);
+  const Eigen::Matrix3d R1 = control::Vehicle3D::Orientation_WB(s1);
+  Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity(), X1 = X0;
+  X0.linear() = R0;
+  X0.translation() = s0.p_W;
+  X1.linear() = R1;
+  X1.translation() = s1.p_W;
+  rendered.MeasureBetween(X0, X1, BodyRateBetween(R0, R1, dt_s), dt_s);
+}
+
 // The comparison below: the rendered flow is the finite motion over one 50 Hz step
 // estimated by DIS on a 256 x 128 equirect (1.4 deg per pixel: a 1 m/s pass 1 m
 // from a wall moves about 0.8 px per frame, and DIS's error on textured images is a
@@ -65,7 +80,11 @@ struct Pose {
 //   the smaller (DIS underestimates the small flow of far, blurred walls).
 // - the commanded PITCH rate is not within that bound (not met, docs/paper-3d.md):
 //   measured on the straight steps below 0.19, 0.29 and 0.60 rad/s apart (ideal 0.53,
-//   0.19, 1.08); it is printed, not asserted.
+//   0.19, 1.08); it is printed, not asserted. Not a bug of the P grid, the sky rule,
+//   the gap filling or the pole rows (each replaced by the ideal in turn,
+//   docs/paper-3d.md Section 9b; PitchFrameFlowIsTheBodyFlowRotatedOntoP below): the
+//   rendered flow of the near wall, 14-17 % RMS off, alone moves the pitch command
+//   by 0.13-0.30 rad/s, so no tighter bound is earned.
 // - on turning steps (0.2-0.3 rad/s) the commands are NOT within any useful bound:
 //   measured differences up to 0.6 rad/s (a 0.3 rad/s pitch rate doubled the pitch
 //   command). The flow still passes kFlowRelRms; the band integrals are sensitive to
@@ -102,15 +121,7 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
     SCOPED_TRACE(testing::Message() << "pose " << q.p_W.transpose() << " yaw " << q.yaw);
     const control::Vehicle3DState s0{q.p_W, q.yaw, q.pitch};
     const control::Vehicle3D vehicle(v);
-    const control::Vehicle3DState s1 = vehicle.Step(s0, {q.yaw_rate, q.pitch_rate}, dt);
-    const Eigen::Matrix3d R0 = control::Vehicle3D::Orientation_WB(s0);
-    const Eigen::Matrix3d R1 = control::Vehicle3D::Orientation_WB(s1);
-    Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity(), X1 = X0;
-    X0.linear() = R0;
-    X0.translation() = s0.p_W;
-    X1.linear() = R1;
-    X1.translation() = s1.p_W;
-    rendered.MeasureBetween(X0, X1, BodyRateBetween(R0, R1, dt), dt);
+    MeasureStep(rendered, vehicle, q, dt);
     // The ideal flow at the midpoint of the step: the rendered one is the chord.
     const control::Vehicle3DState sm = vehicle.Step(s0, {q.yaw_rate, q.pitch_rate}, dt / 2);
     const Eigen::Matrix3d Rm = control::Vehicle3D::Orientation_WB(sm);
@@ -139,6 +150,51 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
     EXPECT_NEAR(wr.rate_rad_per_s, wi.rate_rad_per_s, kRateAbs) << "yaw rate";
     std::printf("yaw rate: rendered %+.3f ideal %+.3f; pitch rate: rendered %+.3f ideal %+.3f rad/s\n",
                 wr.rate_rad_per_s, wi.rate_rad_per_s, tr.rate_rad_per_s, ti.rate_rad_per_s);
+  }
+}
+
+// The P-frame grid of the rendered sensor samples the camera through R_BC and
+// control::PitchFrame_R_BP(); control::ResampleSphereFlow reaches P from the B grid by
+// another route (grid-to-grid bilinear, its own rotation of the vectors). Agreement of
+// the two rules out a sign or transpose error in the P grid's rotation, rays or flow
+// vectors (such an error maps a sample onto another direction: the relative RMS
+// difference is then of order 1 or more). The routes differ by the second bilinear
+// interpolation on the 5.6 deg grid and by the sky and gap rules applied before vs
+// after it; kRoutesRelRms = 0.25 is that allowance, kRoutesRate = 0.1 rad/s on the
+// pitch command (measured 0.003-0.034 rad/s apart at 7 poses, against 0.19-0.60 rad/s between
+// the rendered and the ideal command: the P grid is not where the gap comes from).
+constexpr double kRoutesRelRms = 0.25;
+constexpr double kRoutesRate = 0.1;
+
+TEST(RenderedSphereSensor, PitchFrameFlowIsTheBodyFlowRotatedOntoP) {
+  const render::Scene scene = SceneOf("canyon");
+  RenderedSphereSensor rendered(scene, RenderedSphereSensorParams{});
+  const control::TerrainFollower terrain(rendered.grid(), CanyonOptions(1.0).terrain);
+  const Pose poses[] = {{{-60, 2.0, 1.0}, 0.0, 0.0, 0.0, 0.0},
+                        {{-60, 2.0, 1.0}, 0.25, 0.1, 0.0, 0.0},
+                        {{-20, 2.2, 0.8}, -0.2, -0.1, -0.2, 0.25}};
+  const control::Vehicle3D vehicle(1.0);
+  for (const Pose& q : poses) {
+    SCOPED_TRACE(testing::Message() << "pose " << q.p_W.transpose() << " yaw " << q.yaw);
+    MeasureStep(rendered, vehicle, q, 0.02);
+    const control::SphereFlow via_B =
+        control::ResampleSphereFlow(rendered.flow_B(), control::PitchFrame_R_BP(), rendered.grid());
+    const control::SphereFlow& direct = rendered.flow_P();
+    double err2 = 0, ref2 = 0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < direct.flow_B.size(); ++k) {
+      if (!direct.valid[k] || !via_B.valid[k]) continue;
+      err2 += (direct.flow_B[k] - via_B.flow_B[k]).squaredNorm();
+      ref2 += via_B.flow_B[k].squaredNorm();
+      ++n;
+    }
+    ASSERT_GT(n, direct.flow_B.size() / 2);
+    EXPECT_LT(std::sqrt(err2 / ref2), kRoutesRelRms);
+    const control::Command3D a = terrain.Update(direct).plane, b = terrain.Update(via_B).plane;
+    ASSERT_TRUE(a.flow_available && b.flow_available);
+    EXPECT_NEAR(a.rate_rad_per_s, b.rate_rad_per_s, kRoutesRate);
+    std::printf("P direct vs via B: relative RMS %.3f, plane rate %+.3f vs %+.3f rad/s\n",
+                std::sqrt(err2 / ref2), a.rate_rad_per_s, b.rate_rad_per_s);
   }
 }
 
