@@ -55,18 +55,7 @@ void Run(const QCurveArgs& a) {
   std::printf("q(theta) for theta_r = %.6f rad (%.2f deg), %zu bearings%s\n", c.theta_ref_rad,
               c.theta_ref_rad * 180.0 / kPi, c.bearings,
               c.mask_text.empty() ? ", full flow" : (", flow in " + c.mask_text).c_str());
-  std::printf("equilibria (q = 0):\n");
-  for (const auto& e : r.equilibria) {
-    std::printf("  theta = %.6f rad = %7.2f deg = %.4f pi   slope dq/dtheta = %+.6f   %s\n",
-                e.theta_rad, e.theta_rad * 180.0 / kPi, e.theta_rad / kPi, e.slope,
-                e.stable ? "stable" : "unstable");
-  }
-  if (r.basin) {
-    std::printf("basin of theta_r: (%.6f, %.6f) rad = (%.4f pi, %.4f pi)\n", r.basin->lower_rad,
-                r.basin->upper_rad, r.basin->lower_rad / kPi, r.basin->upper_rad / kPi);
-  } else {
-    std::printf("basin of theta_r: none (%s)\n", r.basin_note.c_str());
-  }
+  std::fputs(loop::EquilibriaText(r.equilibria, r.basin, r.basin_note).c_str(), stdout);
   for (const auto& o : r.overlays) {
     std::printf("overlay mask %s: slope at theta_r %+.6f\n", o.label.c_str(), o.slope_at_theta_r);
   }

@@ -13,6 +13,7 @@
 #include "apps/loop/parse.h"
 #include "apps/loop/progress.h"
 #include "apps/loop/qcurve3d_run.h"
+#include "apps/loop/qcurve_run.h"
 #include "apps/loop/sim3d_run.h"
 #include "control/frames.h"
 
@@ -189,18 +190,7 @@ void RunQCurve3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
               "deg, psi_r = %.2f deg, %zux%zu sphere grid\n",
               c.theta_ref_rad, c.theta_ref_rad * 180 / kPi, c.psi_rad * 180 / kPi,
               r.psi_ref_rad * 180 / kPi, c.n_azimuth, c.n_elevation);
-  std::printf("equilibria (q = 0):\n");
-  for (const auto& e : r.equilibria) {
-    std::printf("  theta = %.6f rad = %7.2f deg = %.4f pi   slope dq/dtheta = %+.6f   %s\n",
-                e.theta_rad, e.theta_rad * 180.0 / kPi, e.theta_rad / kPi, e.slope,
-                e.stable ? "stable" : "unstable");
-  }
-  if (r.basin) {
-    std::printf("basin of theta_r: (%.6f, %.6f) rad = (%.4f pi, %.4f pi)\n", r.basin->lower_rad,
-                r.basin->upper_rad, r.basin->lower_rad / kPi, r.basin->upper_rad / kPi);
-  } else {
-    std::printf("basin of theta_r: none (%s)\n", r.basin_note.c_str());
-  }
+  std::fputs(loop::EquilibriaText(r.equilibria, r.basin, r.basin_note).c_str(), stdout);
   std::printf("wrote %s (qcurve.csv, qcurve.png, summary.json)\n", out_dir.string().c_str());
 }
 

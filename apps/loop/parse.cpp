@@ -152,4 +152,14 @@ std::vector<std::pair<double, double>> ParseRanges(std::string_view text,
   return out;
 }
 
+void CheckSphereGrid(std::size_t n_azimuth, std::size_t n_elevation) {
+  if (n_azimuth < 4 || n_azimuth % 4 != 0 || n_elevation < 2 || n_azimuth > 4096 ||
+      n_elevation > 2048) {
+    throw std::invalid_argument(fmt::format(
+        "--sphere-grid: azimuths must be a multiple of 4 in [4, 4096] and elevations in "
+        "[2, 2048], got {}x{}",
+        n_azimuth, n_elevation));
+  }
+}
+
 }  // namespace wallflow::loop

@@ -4,6 +4,7 @@
 /// angles, lists, poses and bearing ranges. Every function throws
 /// std::invalid_argument with a one-line message naming the option and the value.
 
+#include <cstddef>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -33,5 +34,9 @@ std::vector<double> ParseList(std::string_view text, std::string_view option,
 /// suffix on one end applies to both), each in radians, e.g. "0:40deg,100:130deg".
 std::vector<std::pair<double, double>> ParseRanges(std::string_view text,
                                                    std::string_view option);
+
+/// Checks a sphere grid's size (--sphere-grid): azimuths a multiple of 4 in [4, 4096],
+/// elevations in [2, 2048]. Throws std::invalid_argument naming the option.
+void CheckSphereGrid(std::size_t n_azimuth, std::size_t n_elevation);
 
 }  // namespace wallflow::loop

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "apps/loop/plots.h"
+#include "apps/loop/parse.h"
 #include "apps/loop/qcurve_run.h"
 #include "control/frames.h"
 #include "control/single_plane.h"
@@ -28,13 +29,7 @@ QCurve3DResult ComputeQCurve3D(const QCurve3DConfig& c) {
   if (!std::isfinite(c.theta_ref_rad)) {
     throw std::invalid_argument(fmt::format("--theta-r: not finite: {}", c.theta_ref_rad));
   }
-  if (c.n_azimuth < 4 || c.n_azimuth % 4 != 0 || c.n_elevation < 2 || c.n_azimuth > 4096 ||
-      c.n_elevation > 2048) {
-    throw std::invalid_argument(fmt::format(
-        "--sphere-grid: azimuths must be a multiple of 4 in [4, 4096] and elevations in "
-        "[2, 2048], got {}x{}",
-        c.n_azimuth, c.n_elevation));
-  }
+  CheckSphereGrid(c.n_azimuth, c.n_elevation);
   if (c.points < 8 || c.points > 1000000) {
     throw std::invalid_argument(fmt::format("--points: must be in [8, 1e6], got {}", c.points));
   }

@@ -10,6 +10,25 @@
 
 namespace wallflow::loop {
 
+std::string EquilibriaText(const std::vector<control::Equilibrium>& equilibria,
+                           const std::optional<control::Basin>& basin,
+                           const std::string& basin_note) {
+  std::string out = "equilibria (q = 0):\n";
+  for (const auto& e : equilibria) {
+    out += fmt::format("  theta = {:.6f} rad = {:7.2f} deg = {:.4f} pi   slope dq/dtheta = {:+.6f}   {}\n",
+                       e.theta_rad, e.theta_rad * 180.0 / kPi, e.theta_rad / kPi, e.slope,
+                       e.stable ? "stable" : "unstable");
+  }
+  if (basin) {
+    out += fmt::format("basin of theta_r: ({:.6f}, {:.6f}) rad = ({:.4f} pi, {:.4f} pi)\n",
+                       basin->lower_rad, basin->upper_rad, basin->lower_rad / kPi,
+                       basin->upper_rad / kPi);
+  } else {
+    out += fmt::format("basin of theta_r: none ({})\n", basin_note);
+  }
+  return out;
+}
+
 void AddEquilibriaJson(const std::vector<control::Equilibrium>& equilibria,
                        const std::optional<control::Basin>& basin, const std::string& basin_note,
                        nlohmann::ordered_json& j) {

@@ -52,6 +52,11 @@ control::DerivativeForm ParseDerivativeForm(const std::string& text, const std::
 /// Throws std::invalid_argument for a bad bearing count or point count.
 QCurveResult ComputeQCurve(const QCurveConfig& config);
 
+/// The equilibria and the basin as the `qcurve` commands print them (2D and 3D).
+std::string EquilibriaText(const std::vector<control::Equilibrium>& equilibria,
+                           const std::optional<control::Basin>& basin,
+                           const std::string& basin_note);
+
 /// Writes "equilibria" (theta_rad, slope, stable) and "basin" (lower_rad, upper_rad,
 /// or null with "basin_note") into a summary, for the 2D and 3D q curves alike.
 void AddEquilibriaJson(const std::vector<control::Equilibrium>& equilibria,

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "apps/loop/outputs.h"
+#include "apps/loop/parse.h"
 #include "apps/loop/plots.h"
 #include "apps/loop/plots_3d.h"
 #include "apps/loop/progress.h"
@@ -116,13 +117,7 @@ void ValidateSim3DConfig(const Sim3DConfig& c) {
   if (c.flow_noise_rad_per_s > 0 && c.flow_noise_rel > 0) {
     throw std::invalid_argument("--flow-noise and --flow-noise-rel: give at most one");
   }
-  if (c.n_azimuth < 4 || c.n_azimuth % 4 != 0 || c.n_elevation < 2 || c.n_azimuth > 4096 ||
-      c.n_elevation > 2048) {
-    throw std::invalid_argument(fmt::format(
-        "--sphere-grid: azimuths must be a multiple of 4 in [4, 4096] and elevations in "
-        "[2, 2048], got {}x{}",
-        c.n_azimuth, c.n_elevation));
-  }
+  CheckSphereGrid(c.n_azimuth, c.n_elevation);
   if (!(std::abs(c.start_pitch_rad) < kPi / 2) || !std::isfinite(c.start_yaw_rad)) {
     throw std::invalid_argument(
         fmt::format("--start: pitch must be in (-pi/2, pi/2), got {}", c.start_pitch_rad));
