@@ -10,6 +10,7 @@
 #include <random>
 
 #include "apps/loop/ideal_sensor.h"
+#include "tests/apps/circle_compare.h"
 #include "control/single_wall.h"
 #include "control/wall_follower_2d.h"
 #include "render/renderer.h"
@@ -18,37 +19,9 @@
 namespace wallflow::loop {
 namespace {
 
-struct Scenario {
-  worlds::World world;
-  render::Scene scene;
-  explicit Scenario(const std::string& name)
-      : world(worlds::MakeBuiltinWorld(name)),
-        scene(std::move(world.meshes), std::move(world.materials)) {}
-};
+using rendered_test::Scenario;
 
-struct Comparison {
-  double rms_rel = 0.0;        ///< RMS(measured - ideal) / mean |ideal| over bearings valid in both.
-  double valid_fraction = 0.0; ///< Of the bearings the ideal sensor measures.
-};
-
-Comparison Compare(const control::CircleFlow& measured, const control::CircleFlow& ideal) {
-  double sq = 0.0, mean_abs = 0.0;
-  std::size_t n = 0, n_ideal = 0;
-  for (std::size_t i = 0; i < ideal.size(); ++i) {
-    if (!ideal.valid[i]) continue;
-    ++n_ideal;
-    if (!measured.valid[i]) continue;
-    const double d = measured.flow_rad_per_s[i] - ideal.flow_rad_per_s[i];
-    sq += d * d;
-    mean_abs += std::abs(ideal.flow_rad_per_s[i]);
-    ++n;
-  }
-  Comparison c;
-  if (n == 0) return c;
-  c.rms_rel = std::sqrt(sq / n) / (mean_abs / n);
-  c.valid_fraction = double(n) / double(n_ideal);
-  return c;
-}
+using rendered_test::CompareCircleFlow;
 
 // Corridor, 1 m from the left wall, 1 m/s, 20 Hz, DIS medium at 512x256
 // equirect: the target is RMS error under 10 % of the mean |flow|,
@@ -70,7 +43,7 @@ TEST(RenderedSensor2D, CorridorCircleFlowMatchesIdealWithinTenPercent) {
   for (double yaw_rate : {0.0, 0.5}) {
     const Eigen::Vector3d w(0.0, 0.0, yaw_rate);
     const auto m = sensor.Measure(X_WB0, RenderedSensor2D::MovedPose(X_WB0, v, w, kDt_s), w, kDt_s);
-    const Comparison c = Compare(m.flow, truth);
+    const rendered_test::CircleComparison c = CompareCircleFlow(m.flow, truth);
     std::printf("corridor 512x256 dis-medium yaw %.1f rad/s: rms %.1f %% of mean |flow|, %.0f %% valid\n",
                 yaw_rate, 100 * c.rms_rel, 100 * c.valid_fraction);
     EXPECT_LT(c.rms_rel, 0.10) << "yaw rate " << yaw_rate;

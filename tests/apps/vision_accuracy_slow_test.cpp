@@ -15,35 +15,20 @@
 #include "apps/loop/rendered_sensor.h"
 #include "render/renderer.h"
 #include "render/true_flow.h"
+#include "tests/apps/circle_compare.h"
 #include "vision/flow_metrics.h"
 #include "worlds/world.h"
 
 namespace wallflow::loop {
 namespace {
 
-struct Scenario {
-  worlds::World world;
-  render::Scene scene;
-  explicit Scenario(const std::string& name)
-      : world(worlds::MakeBuiltinWorld(name)),
-        scene(std::move(world.meshes), std::move(world.materials)) {}
-};
+using rendered_test::Scenario;
 
 double CircleRmsRel(const control::CircleFlow& measured, const control::CircleFlow& ideal,
                     double* valid_fraction) {
-  double sq = 0.0, mean_abs = 0.0;
-  std::size_t n = 0, n_ideal = 0;
-  for (std::size_t i = 0; i < ideal.size(); ++i) {
-    if (!ideal.valid[i]) continue;
-    ++n_ideal;
-    if (!measured.valid[i]) continue;
-    const double d = measured.flow_rad_per_s[i] - ideal.flow_rad_per_s[i];
-    sq += d * d;
-    mean_abs += std::abs(ideal.flow_rad_per_s[i]);
-    ++n;
-  }
-  *valid_fraction = n_ideal ? double(n) / double(n_ideal) : 0.0;
-  return n ? std::sqrt(sq / n) / (mean_abs / n) : INFINITY;
+  const rendered_test::CircleComparison c = rendered_test::CompareCircleFlow(measured, ideal);
+  *valid_fraction = c.valid_fraction;
+  return c.rms_rel;
 }
 
 struct Case {
