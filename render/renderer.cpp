@@ -3,9 +3,14 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -102,29 +107,39 @@ RayTable::RayTable(const vision::CameraRig& rig) : rig_(rig) {
   }
 }
 
-/// What the renderer keeps per scene: decoded textures and, per triangle, what
-/// shading needs (unit normal, Lambert factor, texture coordinates, footprint
-/// scale), so that a hit costs table look-ups rather than geometry.
+namespace {
+
+/// One triangle's shading record (unit normal, Lambert factor, texture
+/// coordinates, footprint scale, and its mesh's material): one cache line, flat
+/// over all meshes (record = first_record[mesh] + triangle), so that a hit
+/// costs one table look-up rather than geometry.
+struct alignas(64) ShadingRecord {
+  /// Texture coordinates at vertex 0 and their change along the edges to
+  /// vertices 1 and 2 (Embree's barycentrics u, v): tile units for a
+  /// procedural material, image (s, t) for an image texture.
+  float s0 = 0.0f, t0 = 0.0f, ds1 = 0.0f, dt1 = 0.0f, ds2 = 0.0f, dt2 = 0.0f;
+  float n_x = 0.0f, n_y = 0.0f, n_z = 1.0f;  ///< Unit geometric normal, world frame.
+  float lambert = 1.0f;       ///< ambient + (1 - ambient) |n . l| (the light is fixed).
+  float texels_per_m = 0.0f;  ///< Level-0 texels per metre on the surface.
+  float albedo_b = 0.7f, albedo_g = 0.7f, albedo_r = 0.7f;
+  std::uint16_t grey = 0;     ///< Procedural tile (one channel): index into grey_textures, 0 none.
+  std::uint16_t image = 0;    ///< Image texture: index into image_textures, 0 none.
+  std::uint8_t textured = 0;  ///< 255 if the material is not textureless.
+};
+static_assert(sizeof(ShadingRecord) == 64);
+
+}  // namespace
+
+/// What the renderer keeps per scene: decoded textures and the shading records.
 struct Renderer::Shading {
-  struct TriangleShading {
-    /// Texture coordinates at vertex 0 and their change along the edges to
-    /// vertices 1 and 2 (Embree's barycentrics u, v): tile units for a
-    /// procedural material, image (s, t) for an image texture.
-    float s0 = 0.0f, t0 = 0.0f, ds1 = 0.0f, dt1 = 0.0f, ds2 = 0.0f, dt2 = 0.0f;
-    float n_x = 0.0f, n_y = 0.0f, n_z = 1.0f;  ///< Unit geometric normal, world frame.
-    float lambert = 1.0f;       ///< ambient + (1 - ambient) |n . l| (the light is fixed).
-    float texels_per_m = 0.0f;  ///< Level-0 texels per metre on the surface.
-  };
-  struct MeshShading {
-    const MipTexture* grey = nullptr;   ///< Procedural tile (one channel), or null.
-    const MipTexture* image = nullptr;  ///< Image texture, or null.
-    bool textured = false;              ///< The material is not textureless.
-    Eigen::Vector3f albedo_bgr{0.7f, 0.7f, 0.7f};
-    std::vector<TriangleShading> triangles;
-  };
+  using Record = ShadingRecord;
   std::vector<std::unique_ptr<MipTexture>> images;
   std::vector<std::unique_ptr<ProceduralTile>> tiles;
-  std::vector<MeshShading> meshes;
+  std::vector<const MipTexture*> grey_textures{nullptr}, image_textures{nullptr};
+  std::vector<MipTexture::GreyLevels> grey_levels{MipTexture::GreyLevels{}};  ///< Of grey_textures.
+  std::vector<Record> records;  ///< All meshes' triangles, then the sky record.
+  std::vector<unsigned> first_record;  ///< Per mesh.
+  unsigned sky_record = 0;  ///< Flat sky grey, Lambert 1, not textured.
 };
 
 Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const RenderOptions& options)
@@ -168,19 +183,30 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
   }
   const Eigen::Vector3f light = options_.light_dir_W.normalized();
   const auto& meshes = scene.meshes();
-  sh.meshes.resize(meshes.size());
+  sh.first_record.resize(meshes.size());
   for (std::size_t k = 0; k < meshes.size(); ++k) {
     const Mesh& mesh = meshes[k];
-    Shading::MeshShading& mh = sh.meshes[k];
+    Shading::Record base;  // The mesh's material, shared by its triangles.
     MaterialTexture tex;
     if (mesh.material >= 0 && static_cast<std::size_t>(mesh.material) < materials.size()) {
       const Material& mat = materials[mesh.material];
-      mh.albedo_bgr = {mat.albedo_rgb.z(), mat.albedo_rgb.y(), mat.albedo_rgb.x()};
-      mh.textured = !mat.textureless;
+      base.albedo_b = mat.albedo_rgb.z();
+      base.albedo_g = mat.albedo_rgb.y();
+      base.albedo_r = mat.albedo_rgb.x();
+      base.textured = mat.textureless ? 0 : 255;
       tex = texture_of[mesh.material];
     }
-    mh.image = tex.image;
-    mh.grey = tex.tile ? &tex.tile->texture() : nullptr;
+    const auto index_of = [](std::vector<const MipTexture*>& list, const MipTexture* texture) {
+      if (!texture) return std::uint16_t{0};
+      auto it = std::find(list.begin(), list.end(), texture);
+      if (it == list.end()) {
+        if (list.size() > 0xFFFF) throw std::invalid_argument("render: more than 65535 textures");
+        it = list.insert(list.end(), texture);
+      }
+      return static_cast<std::uint16_t>(it - list.begin());
+    };
+    base.image = index_of(sh.image_textures, tex.image);
+    base.grey = index_of(sh.grey_textures, tex.tile ? &tex.tile->texture() : nullptr);
     // Texture units per surface unit, and texels per texture unit.
     const float unit_scale = tex.tile ? static_cast<float>(1.0 / tex.tile->period_m()) : 1.0f;
     const float texels_per_unit =
@@ -189,10 +215,10 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
             ? std::sqrt(static_cast<float>(tex.image->width()) * static_cast<float>(tex.image->height()))
             : 0.0f;
     const bool has_uvs = mesh.uvs.size() == mesh.positions_W.size() && !mesh.uvs.empty();
-    mh.triangles.resize(mesh.triangles.size());
+    sh.first_record[k] = static_cast<unsigned>(sh.records.size());
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
       const Eigen::Vector3i& tri = mesh.triangles[t];
-      Shading::TriangleShading& ts = mh.triangles[t];
+      Shading::Record ts = base;
       const Eigen::Vector3f& p0 = mesh.positions_W[tri[0]];
       const Eigen::Vector3f e1 = mesh.positions_W[tri[1]] - p0;
       const Eigen::Vector3f e2 = mesh.positions_W[tri[2]] - p0;
@@ -230,7 +256,16 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
       ts.ds2 = uv[2].x() - uv[0].x();
       ts.dt2 = uv[2].y() - uv[0].y();
       ts.texels_per_m = uv_per_m * unit_scale * texels_per_unit;
+      sh.records.push_back(ts);
     }
+  }
+  // The sky: colour = sky grey x 1 x 1, zero texture coordinates and footprint.
+  Shading::Record sky;
+  sky.albedo_b = sky.albedo_g = sky.albedo_r = options_.sky_grey;
+  sh.sky_record = static_cast<unsigned>(sh.records.size());
+  sh.records.push_back(sky);
+  for (std::size_t k = 1; k < sh.grey_textures.size(); ++k) {
+    sh.grey_levels.push_back(sh.grey_textures[k]->grey_levels());
   }
 }
 
@@ -282,6 +317,252 @@ inline std::uint8_t ToByte(float v) {
   return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
 }
 
+/// A shaded packet's bytes, lane k at k (B, G, R at 3k).
+struct PacketBytes {
+  alignas(64) std::uint8_t bgr[48];
+  alignas(16) std::uint8_t grey[16];
+  alignas(16) std::uint8_t textured[16];
+};
+
+/// Shades 16 lanes from their records: texture coordinates from the
+/// barycentrics, footprint = range x pixel angle / |cos(incidence)| x texels
+/// per metre, trilinear grey sample (or a colour image's), colour = albedo x
+/// (sample x Lambert), bytes. The reference for ShadePacketAvx2 (same bits).
+void ShadePacket(const ShadingRecord* records, const MipTexture* const* grey_textures,
+                 const MipTexture* const* image_textures, const unsigned* index,
+                 const HitPacket16& hits, const RayPacket16& rays, const float* pixel_angle,
+                 float filter, std::uint8_t sky, PacketBytes& out) {
+  alignas(64) float s[16], t[16], footprint[16], sample[16];
+  for (int k = 0; k < 16; ++k) {
+    const ShadingRecord& r = records[index[k]];
+    const bool hit = hits.mesh[k] != HitPacket16::kNoHit;
+    // Misses carry no barycentrics: zero them, so that their (unused)
+    // texture coordinates stay finite and in range.
+    const float b1 = hit ? hits.bary_u[k] : 0.0f, b2 = hit ? hits.bary_v[k] : 0.0f;
+    s[k] = r.s0 + b1 * r.ds1 + b2 * r.ds2;
+    t[k] = r.t0 + b1 * r.dt1 + b2 * r.dt2;
+    const float cos_inc = std::max(
+        kMinCosIncidence, std::abs(r.n_x * rays.dir_x[k] + r.n_y * rays.dir_y[k] + r.n_z * rays.dir_z[k]));
+    const float range = hit ? hits.range_m[k] : 0.0f;
+    footprint[k] = filter * (range * pixel_angle[k] / cos_inc * r.texels_per_m);
+    sample[k] = 1.0f;
+  }
+  // Grey tiles: all 16 lanes sampled with one texture per call (a packet is 16
+  // neighbouring pixels, nearly always on one wall), kept where the lane's
+  // record uses that texture; lanes without one keep 1 (flat albedo).
+  std::uint32_t pending = 0;
+  for (int k = 0; k < 16; ++k) pending |= (records[index[k]].grey != 0 ? 1u : 0u) << k;
+  while (pending != 0) {
+    const std::uint16_t tex = records[index[__builtin_ctz(pending)]].grey;
+    alignas(64) float tmp[16];
+    grey_textures[tex]->SampleGrey(s, t, footprint, 16, tmp);
+    for (int k = 0; k < 16; ++k) {
+      const bool mine = records[index[k]].grey == tex;
+      sample[k] = mine ? tmp[k] : sample[k];
+      pending &= mine ? ~(1u << k) : ~0u;
+    }
+  }
+  for (int k = 0; k < 16; ++k) {
+    const ShadingRecord& r = records[index[k]];
+    float c0, c1, c2;
+    if (r.image != 0) {
+      const Eigen::Vector3f colour = image_textures[r.image]->Sample(s[k], t[k], footprint[k]) * r.lambert;
+      c0 = colour[0];
+      c1 = colour[1];
+      c2 = colour[2];
+    } else {
+      const float shade = sample[k] * r.lambert;
+      c0 = r.albedo_b * shade;
+      c1 = r.albedo_g * shade;
+      c2 = r.albedo_r * shade;
+    }
+    out.bgr[3 * k] = ToByte(c0);
+    out.bgr[3 * k + 1] = ToByte(c1);
+    out.bgr[3 * k + 2] = ToByte(c2);
+    const std::uint8_t g = ToByte(0.114f * c0 + 0.587f * c1 + 0.299f * c2);
+    out.grey[k] = hits.mesh[k] == HitPacket16::kNoHit ? sky : g;
+    out.textured[k] = r.textured;
+  }
+}
+
+// The same with AVX2, 8 lanes at a time, the same operations in the same
+// order (no FMA: AVX2 alone does not enable it, so products are rounded as in
+// ShadePacket and the bits agree; tested). Lanes of a packet nearly always
+// share one or two records (one wall's triangle, or the sky), so records are
+// broadcast per distinct index and blended, not gathered field by field.
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define WALLFLOW_AVX2 __attribute__((target("avx2")))
+
+bool CpuHasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
+WALLFLOW_AVX2 inline __m256i FloorToInt8(__m256 x) {
+  const __m256i i = _mm256_cvttps_epi32(x);
+  // x < i: subtract 1 (the mask is all ones, i.e. -1).
+  return _mm256_add_epi32(i, _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_cvtepi32_ps(i), _CMP_LT_OQ)));
+}
+
+/// texture.cpp's WrapPair for 8 lanes: texel indices i0, i1 in [0, n) and weight.
+WALLFLOW_AVX2 inline void WrapPair8(__m256 coord, __m256i n, __m256i* i0, __m256i* i1, __m256* a) {
+  const __m256 f = _mm256_sub_ps(coord, _mm256_cvtepi32_ps(FloorToInt8(coord)));
+  const __m256 x = _mm256_sub_ps(_mm256_mul_ps(f, _mm256_cvtepi32_ps(n)), _mm256_set1_ps(0.5f));
+  __m256i k = FloorToInt8(x);
+  *a = _mm256_sub_ps(x, _mm256_cvtepi32_ps(k));
+  const __m256i one = _mm256_set1_epi32(1);
+  const __m256i n_minus_1 = _mm256_sub_epi32(n, one);
+  // k >= n <=> k > n - 1.
+  k = _mm256_sub_epi32(k, _mm256_and_si256(_mm256_cmpgt_epi32(k, n_minus_1), n));
+  *i0 = _mm256_add_epi32(k, _mm256_and_si256(_mm256_cmpgt_epi32(_mm256_setzero_si256(), k), n));
+  const __m256i k1 = _mm256_add_epi32(k, one);
+  *i1 = _mm256_sub_epi32(k1, _mm256_and_si256(_mm256_cmpgt_epi32(k1, n_minus_1), n));
+}
+
+/// GreyBilinear at per-lane level l.
+WALLFLOW_AVX2 inline __m256 GreyBilinear8(const MipTexture::GreyLevels& g, __m256i l, __m256 s, __m256 t) {
+  const __m256i w = _mm256_i32gather_epi32(g.width, l, 4);
+  const __m256i h = _mm256_i32gather_epi32(g.height, l, 4);
+  const __m256i offset = _mm256_i32gather_epi32(g.offset, l, 4);
+  __m256i x0, x1, y0, y1;
+  __m256 ax, ay;
+  WrapPair8(s, w, &x0, &x1, &ax);
+  WrapPair8(_mm256_sub_ps(_mm256_set1_ps(1.0f), t), h, &y0, &y1, &ay);
+  const __m256i r0 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y0, w));
+  const __m256i r1 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y1, w));
+  const __m256 p00 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r0, x0), 4);
+  const __m256 p01 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r0, x1), 4);
+  const __m256 p10 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r1, x0), 4);
+  const __m256 p11 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r1, x1), 4);
+  const __m256 top = _mm256_add_ps(p00, _mm256_mul_ps(ax, _mm256_sub_ps(p01, p00)));
+  const __m256 bottom = _mm256_add_ps(p10, _mm256_mul_ps(ax, _mm256_sub_ps(p11, p10)));
+  return _mm256_add_ps(top, _mm256_mul_ps(ay, _mm256_sub_ps(bottom, top)));
+}
+
+/// MipTexture::SampleGrey for 8 lanes.
+WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const MipTexture::GreyLevels& g, __m256 s, __m256 t, __m256 fp) {
+  const int last = g.num_levels - 1;
+  // FastLog2: exponent plus mantissa fraction, from the bits.
+  const __m256i bits = _mm256_castps_si256(fp);
+  const __m256i e = _mm256_sub_epi32(_mm256_and_si256(_mm256_srli_epi32(bits, 23), _mm256_set1_epi32(0xFF)),
+                                     _mm256_set1_epi32(127));
+  const __m256 m = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(bits, _mm256_set1_epi32(0x7FFFFF))),
+                                 _mm256_set1_ps(1.0f / 8388608.0f));
+  const __m256 log2 = _mm256_min_ps(_mm256_add_ps(_mm256_cvtepi32_ps(e), m), _mm256_set1_ps(static_cast<float>(last)));
+  const __m256 lod = _mm256_and_ps(_mm256_cmp_ps(fp, _mm256_set1_ps(1.0f), _CMP_GT_OQ), log2);
+  const __m256i l0 = _mm256_cvttps_epi32(lod);
+  const __m256 frac = _mm256_sub_ps(lod, _mm256_cvtepi32_ps(l0));
+  const __m256i l1 = _mm256_min_epi32(_mm256_add_epi32(l0, _mm256_set1_epi32(1)), _mm256_set1_epi32(last));
+  const __m256 a = GreyBilinear8(g, l0, s, t);
+  const __m256 b = GreyBilinear8(g, l1, s, t);
+  return _mm256_add_ps(a, _mm256_mul_ps(frac, _mm256_sub_ps(b, a)));
+}
+
+/// ToByte for 8 lanes, as 32-bit integers.
+WALLFLOW_AVX2 inline __m256i ToByte8(__m256 v) {
+  const __m256 c = _mm256_min_ps(_mm256_max_ps(v, _mm256_setzero_ps()), _mm256_set1_ps(1.0f));
+  return _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(c, _mm256_set1_ps(255.0f)), _mm256_set1_ps(0.5f)));
+}
+
+/// v = x where mask is set (all lanes if first).
+WALLFLOW_AVX2 inline void Pick(bool first, __m256 mask, float x, __m256& v) {
+  v = first ? _mm256_set1_ps(x) : _mm256_blendv_ps(v, _mm256_set1_ps(x), mask);
+}
+
+WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const MipTexture::GreyLevels* grey_levels,
+                                   const unsigned* index, const HitPacket16& hits, const RayPacket16& rays,
+                                   const float* pixel_angle, float filter, std::uint8_t sky, PacketBytes& out) {
+  for (int j = 0; j < 16; j += 8) {
+    const __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(index + j));
+    // The record fields per lane: broadcast each distinct record, blend.
+    __m256 s0, t0, ds1, dt1, ds2, dt2, nx, ny, nz, lambert, texels, ab, ag, ar;
+    __m256i grey_id, textured;
+    {
+      unsigned todo = 0xFFu;
+      bool first = true;
+      while (todo != 0) {
+        const unsigned r = index[j + __builtin_ctz(todo)];
+        const ShadingRecord& rec = records[r];
+        const __m256i same = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(static_cast<int>(r)));
+        const __m256 mask = _mm256_castsi256_ps(same);
+        Pick(first, mask, rec.s0, s0);
+        Pick(first, mask, rec.t0, t0);
+        Pick(first, mask, rec.ds1, ds1);
+        Pick(first, mask, rec.dt1, dt1);
+        Pick(first, mask, rec.ds2, ds2);
+        Pick(first, mask, rec.dt2, dt2);
+        Pick(first, mask, rec.n_x, nx);
+        Pick(first, mask, rec.n_y, ny);
+        Pick(first, mask, rec.n_z, nz);
+        Pick(first, mask, rec.lambert, lambert);
+        Pick(first, mask, rec.texels_per_m, texels);
+        Pick(first, mask, rec.albedo_b, ab);
+        Pick(first, mask, rec.albedo_g, ag);
+        Pick(first, mask, rec.albedo_r, ar);
+        const __m256i g = _mm256_set1_epi32(rec.grey), tx = _mm256_set1_epi32(rec.textured);
+        grey_id = first ? g : _mm256_blendv_epi8(grey_id, g, same);
+        textured = first ? tx : _mm256_blendv_epi8(textured, tx, same);
+        first = false;
+        todo &= ~static_cast<unsigned>(_mm256_movemask_ps(mask));
+      }
+    }
+    const __m256i mesh = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh + j));
+    const __m256 miss = _mm256_castsi256_ps(_mm256_cmpeq_epi32(mesh, _mm256_set1_epi32(-1)));
+    const __m256 b1 = _mm256_andnot_ps(miss, _mm256_load_ps(hits.bary_u + j));
+    const __m256 b2 = _mm256_andnot_ps(miss, _mm256_load_ps(hits.bary_v + j));
+    const __m256 s = _mm256_add_ps(_mm256_add_ps(s0, _mm256_mul_ps(b1, ds1)), _mm256_mul_ps(b2, ds2));
+    const __m256 t = _mm256_add_ps(_mm256_add_ps(t0, _mm256_mul_ps(b1, dt1)), _mm256_mul_ps(b2, dt2));
+    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, _mm256_load_ps(rays.dir_x + j)),
+                                                   _mm256_mul_ps(ny, _mm256_load_ps(rays.dir_y + j))),
+                                     _mm256_mul_ps(nz, _mm256_load_ps(rays.dir_z + j)));
+    const __m256 abs_dot = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), dot);
+    const __m256 cos_inc = _mm256_max_ps(abs_dot, _mm256_set1_ps(kMinCosIncidence));
+    const __m256 range = _mm256_andnot_ps(miss, _mm256_load_ps(hits.range_m + j));
+    const __m256 fp = _mm256_mul_ps(
+        _mm256_set1_ps(filter),
+        _mm256_mul_ps(_mm256_div_ps(_mm256_mul_ps(range, _mm256_loadu_ps(pixel_angle + j)), cos_inc), texels));
+    __m256 sample = _mm256_set1_ps(1.0f);
+    {
+      alignas(32) int ids[8];
+      _mm256_store_si256(reinterpret_cast<__m256i*>(ids), grey_id);
+      unsigned todo = static_cast<unsigned>(
+          _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(grey_id, _mm256_setzero_si256()))));
+      while (todo != 0) {
+        const int id = ids[__builtin_ctz(todo)];
+        const __m256 mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(grey_id, _mm256_set1_epi32(id)));
+        sample = _mm256_blendv_ps(sample, GreyTrilinear8(grey_levels[id], s, t, fp), mine);
+        todo &= ~static_cast<unsigned>(_mm256_movemask_ps(mine));
+      }
+    }
+    const __m256 shade = _mm256_mul_ps(sample, lambert);
+    const __m256 c0 = _mm256_mul_ps(ab, shade), c1 = _mm256_mul_ps(ag, shade), c2 = _mm256_mul_ps(ar, shade);
+    const __m256 luma = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(0.114f), c0),
+                                                    _mm256_mul_ps(_mm256_set1_ps(0.587f), c1)),
+                                      _mm256_mul_ps(_mm256_set1_ps(0.299f), c2));
+    const __m256i g = _mm256_blendv_epi8(ToByte8(luma), _mm256_set1_epi32(sky), _mm256_castps_si256(miss));
+    alignas(32) int b[8], gr[8], r[8], gy[8], tx[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(b), ToByte8(c0));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(gr), ToByte8(c1));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(r), ToByte8(c2));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(gy), g);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(tx), textured);
+    for (int k = 0; k < 8; ++k) {
+      out.bgr[3 * (j + k)] = static_cast<std::uint8_t>(b[k]);
+      out.bgr[3 * (j + k) + 1] = static_cast<std::uint8_t>(gr[k]);
+      out.bgr[3 * (j + k) + 2] = static_cast<std::uint8_t>(r[k]);
+      out.grey[j + k] = static_cast<std::uint8_t>(gy[k]);
+      out.textured[j + k] = static_cast<std::uint8_t>(tx[k]);
+    }
+  }
+}
+#else
+bool CpuHasAvx2() { return false; }
+void ShadePacketAvx2(const ShadingRecord*, const MipTexture::GreyLevels*, const unsigned*, const HitPacket16&,
+                     const RayPacket16&, const float*, float, std::uint8_t, PacketBytes&) {
+  throw std::logic_error("render: AVX2 shading on a CPU without it");
+}
+#endif
+
 }  // namespace
 
 RenderedFrame Renderer::Render(const Eigen::Isometry3d& X_WB) const {
@@ -309,65 +590,47 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
     textured[i] = 0;
   }
   const Shading& sh = *shading_;
-  const bool filter = options_.filter_textures;
+  const Shading::Record* records = sh.records.data();
+  const unsigned* first_record = sh.first_record.data();
+  const unsigned sky_record = sh.sky_record;
+  const float filter = options_.filter_textures ? 1.0f : 0.0f;
   const std::uint8_t sky = ToByte(options_.sky_grey);
+  const bool avx2 = options_.simd && CpuHasAvx2();
 
   TraceTiles(*scene_, *rays_, X_WB, [&](const int* pixels, int n, const RayPacket16& rays,
                                         const HitPacket16& hits, const float* pixel_angle) {
-    // Pass 1: per lane, the triangle's shading record and the texture lookup.
-    alignas(64) float s[16], t[16], footprint[16], sample[16];
-    const Shading::TriangleShading* tri[16];
-    const Shading::MeshShading* mesh[16];
-    for (int k = 0; k < n; ++k) {
-      const int i = pixels[k];
-      depth[i] = hits.range_m[k];
-      if (hits.mesh[k] == HitPacket16::kNoHit) {
-        mesh[k] = nullptr;
-        continue;
-      }
-      const Shading::MeshShading& mh = sh.meshes[hits.mesh[k]];
-      const Shading::TriangleShading& ts = mh.triangles[hits.triangle[k]];
-      mesh[k] = &mh;
-      tri[k] = &ts;
-      const float b1 = hits.bary_u[k], b2 = hits.bary_v[k];
-      s[k] = ts.s0 + b1 * ts.ds1 + b2 * ts.ds2;
-      t[k] = ts.t0 + b1 * ts.dt1 + b2 * ts.dt2;
-      const float cos_inc = std::max(
-          kMinCosIncidence, std::abs(ts.n_x * rays.dir_x[k] + ts.n_y * rays.dir_y[k] + ts.n_z * rays.dir_z[k]));
-      footprint[k] = filter ? hits.range_m[k] * pixel_angle[k] / cos_inc * ts.texels_per_m : 0.0f;
+    // Each lane's shading record: its triangle's, or the sky record for a miss
+    // or a masked-off lane (lanes >= n are misses).
+    alignas(64) unsigned index[16];
+    bool any_image = false;
+    for (int k = 0; k < 16; ++k) {
+      const unsigned m = hits.mesh[k];
+      const bool hit = m != HitPacket16::kNoHit;
+      index[k] = hit ? first_record[hit ? m : 0] + hits.triangle[k] : sky_record;
+      any_image |= records[index[k]].image != 0;
     }
-    // Pass 2: grey tiles sampled in runs of lanes on the same tile (a packet
-    // is 16 neighbouring pixels, usually on one wall).
-    for (int k = 0; k < n;) {
-      const MipTexture* tex = mesh[k] ? mesh[k]->grey : nullptr;
-      int end = k + 1;
-      while (end < n && (mesh[end] ? mesh[end]->grey : nullptr) == tex) ++end;
-      if (tex) tex->SampleGrey(s + k, t + k, footprint + k, end - k, sample + k);
-      k = end;
+    PacketBytes out;
+    if (avx2 && !any_image) {
+      ShadePacketAvx2(records, sh.grey_levels.data(), index, hits, rays, pixel_angle, filter, sky, out);
+    } else {
+      ShadePacket(records, sh.grey_textures.data(), sh.image_textures.data(), index, hits, rays,
+                  pixel_angle, filter, sky, out);
     }
-    // Pass 3: colour and bytes.
-    for (int k = 0; k < n; ++k) {
-      const int i = pixels[k];
-      std::uint8_t* px = bgr + 3 * static_cast<std::size_t>(i);
-      if (!mesh[k]) {
-        px[0] = px[1] = px[2] = grey[i] = sky;
-        textured[i] = 0;
-        continue;
+    const int first = pixels[0];
+    if (pixels[n - 1] - first == n - 1) {
+      // A run of n consecutive pixels (tile_pixels ascend): contiguous writes.
+      std::memcpy(depth + first, hits.range_m, sizeof(float) * n);
+      std::memcpy(bgr + 3 * static_cast<std::size_t>(first), out.bgr, 3 * static_cast<std::size_t>(n));
+      std::memcpy(grey + first, out.grey, n);
+      std::memcpy(textured + first, out.textured, n);
+    } else {
+      for (int k = 0; k < n; ++k) {
+        const int i = pixels[k];
+        depth[i] = hits.range_m[k];
+        std::memcpy(bgr + 3 * static_cast<std::size_t>(i), out.bgr + 3 * k, 3);
+        grey[i] = out.grey[k];
+        textured[i] = out.textured[k];
       }
-      const Shading::MeshShading& mh = *mesh[k];
-      textured[i] = mh.textured ? 255 : 0;
-      Eigen::Vector3f colour;
-      if (mh.grey) {
-        colour = mh.albedo_bgr * (sample[k] * tri[k]->lambert);
-      } else if (mh.image) {
-        colour = mh.image->Sample(s[k], t[k], footprint[k]) * tri[k]->lambert;
-      } else {
-        colour = mh.albedo_bgr * tri[k]->lambert;
-      }
-      px[0] = ToByte(colour[0]);
-      px[1] = ToByte(colour[1]);
-      px[2] = ToByte(colour[2]);
-      grey[i] = ToByte(0.114f * colour[0] + 0.587f * colour[1] + 0.299f * colour[2]);
     }
   });
 }

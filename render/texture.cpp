@@ -159,6 +159,14 @@ void MipTexture::BuildPyramid() {
     }
     levels_.push_back(std::move(dst));
   }
+  if (channels_ == 1) {
+    for (const Level& l : levels_) {
+      grey_offset_.push_back(static_cast<int>(grey_texels_.size()));
+      grey_width_.push_back(l.width);
+      grey_height_.push_back(l.height);
+      grey_texels_.insert(grey_texels_.end(), l.bgr.begin(), l.bgr.end());
+    }
+  }
 }
 
 namespace {
@@ -258,7 +266,26 @@ inline float GreyTrilinear(const std::vector<Level>& levels, float s, float t, f
 void MipTexture::SampleGrey(const float* s, const float* t, const float* footprint_texels, int n,
                             float* out) const {
   if (channels_ != 1) throw std::logic_error("MipTexture::SampleGrey on a three-channel texture");
-  for (int k = 0; k < n; ++k) out[k] = GreyTrilinear(levels_, s[k], t[k], footprint_texels[k]);
+  // GreyTrilinear without its branches (a packet's lanes straddle level and
+  // footprint boundaries, so the branches mispredict): always two bilinear
+  // samples, levels l0 and l1 = min(l0 + 1, last), blended by frac. Where
+  // GreyTrilinear returns level l0 alone, frac is 0 here and a + 0 (b - a) = a,
+  // the same bits (b is finite).
+  const int last = num_levels() - 1;
+  const float last_f = static_cast<float>(last);
+  const Level* levels = levels_.data();
+  for (int k = 0; k < n; ++k) {
+    const float fp = footprint_texels[k];
+    const float lod = fp > 1.0f ? std::min(FastLog2(fp), last_f) : 0.0f;
+    const int l0 = static_cast<int>(lod);
+    const float frac = lod - static_cast<float>(l0);
+    const int l1 = std::min(l0 + 1, last);
+    const Level& la = levels[l0];
+    const Level& lb = levels[l1];
+    const float a = GreyBilinear(la.bgr, la.width, la.height, s[k], t[k]);
+    const float b = GreyBilinear(lb.bgr, lb.width, lb.height, s[k], t[k]);
+    out[k] = a + frac * (b - a);
+  }
 }
 
 Eigen::Vector3f MipTexture::Sample(float s, float t, float footprint_texels) const {

@@ -52,6 +52,22 @@ class MipTexture {
   /// Bilinear sample of one pyramid level (level clamped to the valid range).
   Eigen::Vector3f SampleLevel(float s, float t, int level) const;
 
+  /// A grey texture's pyramid as one array (for vectorised sampling): level l
+  /// is width[l] x height[l] texels, row-major, row 0 = top, starting at
+  /// texels[offset[l]]. Valid while the texture lives; empty (num_levels 0)
+  /// for a three-channel texture.
+  struct GreyLevels {
+    const float* texels = nullptr;
+    const int* offset = nullptr;
+    const int* width = nullptr;
+    const int* height = nullptr;
+    int num_levels = 0;
+  };
+  GreyLevels grey_levels() const {
+    return {grey_texels_.data(), grey_offset_.data(), grey_width_.data(), grey_height_.data(),
+            static_cast<int>(grey_offset_.size())};
+  }
+
  private:
   struct Level {
     int width = 0;
@@ -62,6 +78,8 @@ class MipTexture {
   MipTexture() = default;
   void BuildPyramid();
   std::vector<Level> levels_;
+  std::vector<float> grey_texels_;  ///< channels_ == 1: all levels, concatenated.
+  std::vector<int> grey_offset_, grey_width_, grey_height_;
 };
 
 /// The procedural texture of a Material baked into one periodic tile: multi-

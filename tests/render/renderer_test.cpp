@@ -226,6 +226,52 @@ TEST(Renderer, IdenticalBitsAcrossThreadCounts) {
   EXPECT_EQ(cv::norm(one.textured, two.textured, cv::NORM_INF), 0.0);
 }
 
+// The AVX2 shading kernel is a transcription of the portable one (same
+// operations, same order, no FMA), so the images must agree bit for bit: every
+// lane kind in one view (two procedural tiles, a flat wall, an image texture,
+// sky through an open ceiling, triangle edges inside packets), with and without
+// footprint filtering, on a panorama (whole 16-pixel rows) and a fisheye
+// (ragged packets at the image circle). On a CPU without AVX2 both renders take
+// the portable path and the test shows nothing.
+TEST(Renderer, SimdKernelMatchesPortable) {
+  std::vector<Mesh> meshes = BoxMeshes({-4, -3, 0}, {5, 3, 3}, 0);
+  meshes.erase(meshes.begin() + 1);  // No ceiling: sky above.
+  meshes.push_back(Quad({1, -0.5, 0}, {1, 0.5, 0}, {1, 0.5, 1.5}, {1, -0.5, 1.5}, 1));
+  meshes.push_back(Quad({-1, 1.0, 0}, {-1, 2.0, 0}, {-1, 2.0, 2.0}, {-1, 1.0, 2.0}, 2));
+  meshes.push_back(Quad({2, -2.0, 0.2}, {2, -1.0, 0.2}, {2, -1.0, 1.8}, {2, -2.0, 1.8}, 3));
+  Material flat;
+  flat.textureless = true;
+  flat.albedo_rgb = {0.9f, 0.5f, 0.2f};
+  Material image;
+  cv::Mat checker(16, 16, CV_8UC3);
+  for (int r = 0; r < 16; ++r) {
+    for (int c = 0; c < 16; ++c) checker.at<cv::Vec3b>(r, c) = ((r / 4 + c / 4) % 2) ? cv::Vec3b(250, 40, 90) : cv::Vec3b(10, 200, 30);
+  }
+  image.texture = std::make_shared<const cv::Mat>(checker);
+  const Scene scene(meshes, {Procedural(3, 0.3), Procedural(7, 0.1), flat, image});
+  for (const std::string spec : {"equirect:256x128", "fisheye:96x96:200:equisolid"}) {
+    for (const bool filter : {true, false}) {
+      RenderOptions simd, portable;
+      simd.filter_textures = portable.filter_textures = filter;
+      portable.simd = false;
+      const vision::CameraRig rig{vision::CameraModel::Parse(spec)};
+      const Renderer a(scene, rig, simd), b(scene, rig, portable);
+      const Eigen::Isometry3d X_WB = BodyPose({0.2, 0.1, 1.2}, 0.7, 0.05, 0.02);
+      const RenderedFrame fa = a.Render(X_WB), fb = b.Render(X_WB);
+      const std::string what = spec + (filter ? " filtered" : " unfiltered");
+      EXPECT_EQ(cv::norm(fa.bgr, fb.bgr, cv::NORM_INF), 0.0) << what;
+      EXPECT_EQ(cv::norm(fa.grey, fb.grey, cv::NORM_INF), 0.0) << what;
+      EXPECT_EQ(std::memcmp(fa.depth_m.data, fb.depth_m.data, fa.depth_m.total() * 4), 0) << what;
+      EXPECT_EQ(cv::norm(fa.textured, fb.textured, cv::NORM_INF), 0.0) << what;
+      // The view really holds every kind of lane.
+      double lo, hi;
+      cv::minMaxLoc(fa.grey, &lo, &hi);
+      EXPECT_GT(hi - lo, 100.0) << what;
+      EXPECT_GT(cv::countNonZero(fa.depth_m == std::numeric_limits<float>::infinity()), 0) << what;
+    }
+  }
+}
+
 // Rendering into a reused frame (filled with garbage first, including the
 // pixels outside a fisheye's circle) gives the bits of a fresh Render.
 TEST(Renderer, IntoReusedFrameEqualsFresh) {
