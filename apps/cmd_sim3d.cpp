@@ -22,7 +22,7 @@ namespace {
 
 struct Controller3DArgs {
   std::string controller = "2d", laws = "auto", altitude = "1", sphere_grid = "64x32",
-              max_pitch = "45deg", psi = "0", psi_r;
+              max_pitch = "45deg", psi = "0", psi_r, wall_band = "45deg", ground_band = "30deg";
 };
 
 /// --controller: "2d" or "3d".
@@ -136,6 +136,8 @@ void RunSim3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
   }
   if (Given(sub, "--radius", &v)) c.radius_m = loop::ParseFinite(v, "--radius");
   c.max_pitch_rad = loop::ParseAngleRad(a.max_pitch, "--max-pitch");
+  c.wall_band_rad = loop::ParseAngleRad(a.wall_band, "--wall-band");
+  c.ground_band_rad = loop::ParseAngleRad(a.ground_band, "--ground-band");
 
   loop::SimRunOptions o;
   if (Given(sub, "--log-every", &v)) {
@@ -217,9 +219,18 @@ std::function<bool()> AddSim3DOptions(CLI::App* sub) {
       ->capture_default_str();
   sub->add_option("--max-pitch", a->max_pitch, "3d: pitch envelope |pitch| <= this, in (0, pi/2]")
       ->capture_default_str();
+  sub->add_option("--wall-band", a->wall_band,
+                  "3d: the yaw law integrates each band over |elevation| < this (B: keeps the "
+                  "floor at B's poles out), in (0, 90deg]; 90deg is the paper's full band")
+      ->capture_default_str();
+  sub->add_option("--ground-band", a->ground_band,
+                  "3d: the pitch law integrates each band over |elevation| < this (P: keeps the "
+                  "walls at P's poles out), in (0, 90deg]")
+      ->capture_default_str();
   return [sub, a] {
     if (!Is3D(a->controller)) {
-      RejectGiven(sub, {"--laws", "--altitude", "--sphere-grid", "--max-pitch"}, "2d",
+      RejectGiven(sub, {"--laws", "--altitude", "--sphere-grid", "--max-pitch", "--wall-band",
+                        "--ground-band"}, "2d",
                   "a 3d option; the 2D loop flies level at --height");
       return false;
     }

@@ -48,6 +48,30 @@ namespace wallflow::control {
 /// the band integrand of any single plane (degree 2). All weights are positive.
 std::vector<double> BandQuadratureWeights(const SphereGrid& grid);
 
+/// The elevation window of a band: integrate over |b| <= BandEdge(grid, half_width),
+/// the cell edge just outside the outermost elevation with |b_j| < half_width_rad (pi/2
+/// for the full band). Throws std::invalid_argument unless half_width_rad is in
+/// (0, pi/2] and at least two elevations per side fall inside.
+double BandEdgeRad(const SphereGrid& grid, double half_width_rad);
+
+/// Weights W_j (radians) of the windowed band quadrature int_{-B}^{B} f(b) db,
+/// B = BandEdgeRad(grid, half_width_rad): zero outside the window; inside, Fejer's
+/// first-rule weights (in x = sin b) minimally corrected (least-norm) so that the rule
+/// is exact for cos b * P(sin b), deg P <= 3, on [-B, B]; then divided by cos b_j.
+/// half_width_rad >= pi/2 gives BandQuadratureWeights(grid) exactly.
+std::vector<double> BandQuadratureWeights(const SphereGrid& grid, double half_width_rad);
+
+/// The single plane's band integral over the window |b| <= B (X = sin B), in the form
+/// kappa = mu (cos psi sin(a + theta) s3 (cos 2a - m), cos psi sin(a + theta) s3 sin 2a,
+/// sin psi j cos a), docs/paper-3d.md Section 7b. Full band: s3 = j = 2/3, m = 2.
+struct BandShape {
+  double s3 = 2.0 / 3.0;  ///< X - X^3/3 = (1/2) int cos^3 b db (rad)
+  double j = 2.0 / 3.0;   ///< 2 X^3 / 3 = int sin^2 b cos b db (rad)
+  double m = 2.0;         ///< 2 / (1 - X^2/3) - 1 = 2 int cos b / int cos^3 b - 1 (> 1)
+};
+/// The shape of the window |b| <= edge_rad (edge in (0, pi/2]).
+BandShape BandShapeForEdge(double edge_rad);
+
 /// Per-azimuth result of the band integration (kappa) and its normalisation.
 struct SphereKappa {
   std::vector<Eigen::Vector3d> kappa_S;  ///< kappa(alpha_i), rad/s * rad, components in S
@@ -63,21 +87,32 @@ struct SphereKappa {
   /// amplitude sqrt(a1^2 + a2^2 + c^2) otherwise (equal for a single plane).
   double mu3_per_s = 0;
   double theta_fit_rad = 0;  ///< atan2(a2, a1): heading of the fitted plane
-  double psi_fit_rad = 0;    ///< atan2(c, hypot(a1, a2)): tilt of the fitted plane
+  /// atan2(c / j, hypot(a1, a2) / s3): tilt of the fitted plane (full band: c / hypot).
+  double psi_fit_rad = 0;
+  /// The window's shape. For one plane mu3 = s3 mu, so lambda_xy = kappa_xy / mu3 is
+  /// cos psi sin(a + theta) (cos 2a - m, sin 2a) and the plane's mu = mu3 / s3.
+  BandShape shape;
 };
 
 /// Band integration (kappa), usable set and mu3 of `flow` (grid and vectors in S).
-/// `weights` from BandQuadratureWeights(flow.grid). Throws std::invalid_argument on
-/// mismatched sizes or a non-finite valid sample.
+/// `weights` from BandQuadratureWeights(flow.grid); elevations of weight 0 are outside
+/// the window and need no valid flow. Throws std::invalid_argument on mismatched sizes
+/// or a non-finite valid sample.
 SphereKappa ComputeKappa(const SphereFlow& flow, const std::vector<double>& weights);
+/// The same on the window |b| <= band_edge_rad: weights from
+/// BandQuadratureWeights(grid, half_width) and band_edge_rad = BandEdgeRad(grid,
+/// half_width).
+SphereKappa ComputeKappa(const SphereFlow& flow, const std::vector<double>& weights,
+                         double band_edge_rad);
 
-/// lambda_ref(a) = cos psi_r sin(a + theta_r) (cos 2a - 2, sin 2a): the single-plane
-/// pattern at the desired heading and tilt.
-Eigen::Vector2d ReferenceLambdaXY(double alpha_rad, double theta_ref_rad, double psi_ref_rad);
+/// lambda_ref(a) = cos psi_r sin(a + theta_r) (cos 2a - m, sin 2a): the single-plane
+/// pattern at the desired heading and tilt (m = 2: the full band).
+Eigen::Vector2d ReferenceLambdaXY(double alpha_rad, double theta_ref_rad, double psi_ref_rad,
+                                  double m = 2.0);
 
 /// The diagonal of the shift identity at azimuth alpha:
-/// ((2 - cos 2a) / (2 + cos 2a), -1). (2 + cos 2a) >= 1, so it is bounded.
-Eigen::Vector2d ShiftIdentityDiagonal(double alpha_rad);
+/// ((m - cos 2a) / (m + cos 2a), -1). m > 1, so (m + cos 2a) >= m - 1 > 0: bounded.
+Eigen::Vector2d ShiftIdentityDiagonal(double alpha_rad, double m = 2.0);
 
 /// E and q against one reference.
 struct CostAndQ3D {
@@ -101,11 +136,17 @@ enum class PlaneSide { kLeft, kRight, kAuto };
 enum class PsiReference { kFixed, kFitted };
 
 /// Which scale the distance regulation compares with mu_ref.
-/// kInPlane: mu_xy = 1.5 hypot(a1, a2), the part of the flow that lambda_xy is made of.
-///   For one plane it is v cos(psi) / d = v / (distance along the normal's projection
-///   on the (x_S, y_S) plane); where a wall and the ground are seen together their
-///   band integrals add (a virtual plane with normal n_w / d_w + n_g / h), and mu_xy
-///   is the in-plane plane's v / d alone: the wall's in B, the ground's in P.
+/// kInPlane: mu_xy = hypot(a1, a2) / s3 (1.5 hypot on the full band), the part of the
+///   flow that lambda_xy is made of. For one plane it is v cos(psi) / d (the distance
+///   d along the normal; d / cos psi along the normal's projection on (x_S, y_S)):
+///   1.0/s at 1 m for the level ground in P. Where a wall and the ground are seen
+///   along a ray pair by different rays, their band integrals add (a virtual plane with
+///   normal n_w / d_w + n_g / h), and mu_xy is the in-plane plane's v / d alone: the
+///   wall's in B, the ground's in P. Rays that see both (the wall hides the floor
+///   beyond it) give max instead of the sum: in the canyon's corner at 1 m from wall
+///   and floor the ideal in-plane rate in P is 0.69/s, not 1.0/s, a deficit derived by
+///   quadrature in docs/paper-3d.md Section 7 (test
+///   TerrainFollower.InPlaneRateInTheCanyonCornerIsTheOcclusionDeficit).
 /// kTotal: mu = 1.5 mu3, the paper's normalisation (v / d for one plane, any psi).
 enum class DistanceMeasure { kInPlane, kTotal };
 
@@ -125,15 +166,19 @@ struct WallFollower3DParams {
   double min_mu_per_s = 1e-9;  ///< at or below: no command (flow_available = false)
   /// Fewer usable azimuths than this fraction: no command. In (0, 1].
   double min_usable_fraction = 0.125;
+  /// Each band is integrated over |b| < this (BandEdgeRad), in (0, pi/2]; pi/2: the
+  /// paper's full band. A narrower window keeps the poles of S out of kappa (in P the
+  /// walls, docs/paper-3d.md Section 7b); the law is re-derived for it (BandShape).
+  double band_half_width_rad = 1.5707963267948966;
 };
 
 /// One update.
 struct Command3D {
   double rate_rad_per_s = 0;  ///< clamp(gain * q): rate of theta (about +z_S)
   double q = 0;               ///< -dE/dtheta at the chosen reference
-  double mu_per_s = 0;        ///< 1.5 mu3: the single plane's v / d
+  double mu_per_s = 0;        ///< mu3 / s3 (1.5 mu3 on the full band): the single plane's v / d
   double mu3_per_s = 0;
-  double mu_in_plane_per_s = 0;  ///< 1.5 hypot(a1, a2) (see DistanceMeasure)
+  double mu_in_plane_per_s = 0;  ///< hypot(a1, a2) / s3 (see DistanceMeasure)
   double theta_ref_rad = 0;   ///< in [0, 2 pi)
   double psi_ref_rad = 0;
   double cost = 0;            ///< E at the chosen reference
@@ -161,6 +206,7 @@ class WallFollower3D {
   SphereGrid grid_;
   WallFollower3DParams params_;
   std::vector<double> weights_;
+  double band_edge_rad_;
 };
 
 }  // namespace wallflow::control

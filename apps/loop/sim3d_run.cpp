@@ -118,6 +118,14 @@ void ValidateSim3DConfig(const Sim3DConfig& c) {
     throw std::invalid_argument("--flow-noise and --flow-noise-rel: give at most one");
   }
   CheckSphereGrid(c.n_azimuth, c.n_elevation);
+  for (const auto& [band, option] : {std::pair{c.wall_band_rad, "--wall-band"},
+                                     std::pair{c.ground_band_rad, "--ground-band"}}) {
+    try {
+      control::BandEdgeRad(control::SphereGrid(c.n_azimuth, c.n_elevation), band);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("{}: {}", option, e.what()));
+    }
+  }
   if (!(std::abs(c.start_pitch_rad) < kPi / 2) || !std::isfinite(c.start_yaw_rad)) {
     throw std::invalid_argument(
         fmt::format("--start: pitch must be in (-pi/2, pi/2), got {}", c.start_pitch_rad));
@@ -154,6 +162,8 @@ nlohmann::ordered_json Sim3DConfigJson(const Sim3DConfig& c) {
   j["flow_noise_rel"] = c.flow_noise_rel;
   j["radius_m"] = c.radius_m;
   j["max_pitch_rad"] = c.max_pitch_rad;
+  j["wall_band_rad"] = c.wall_band_rad;
+  j["ground_band_rad"] = c.ground_band_rad;
   j["sensor"] = c.sensor;
   if (c.sensor == "rendered") AddRenderedSensorJson(c, j);
   return j;
@@ -227,6 +237,8 @@ nlohmann::ordered_json RunSim3D(const worlds::World& world, const Sim3DConfig& c
   o.terrain.plane.mu_ref_per_s = c.speed_m_per_s / c.altitude_m;
   o.terrain.plane.gain_k_s = c.gain_k_s;
   o.terrain.plane.steering_gain_per_s = c.steering_gain_per_s;
+  o.wall.band_half_width_rad = c.wall_band_rad;
+  o.terrain.plane.band_half_width_rad = c.ground_band_rad;
   o.max_abs_pitch_rad = c.max_pitch_rad;
   o.noise_sigma_rad_per_s = c.flow_noise_rad_per_s;
   o.noise_rel = c.flow_noise_rel;

@@ -47,6 +47,12 @@ struct Sim3DConfig {
   double flow_noise_rel = 0;            ///< --flow-noise-rel, >= 0 (not both)
   double radius_m = 0.2;                ///< --radius: clearance <= radius is a collision
   double max_pitch_rad = 0.7853981633974483;  ///< --max-pitch, in (0, pi/2]
+  /// --wall-band, --ground-band: elevation half-width of the yaw law's (B) and the
+  /// pitch law's (P) band integrals, in (0, pi/2] (WallFollower3DParams::band_half_width_rad;
+  /// pi/2 is the paper's full band). Defaults 45 and 30 deg keep the floor out of the
+  /// yaw law and the walls out of the pitch law (docs/paper-3d.md Section 7b).
+  double wall_band_rad = 0.7853981633974483;
+  double ground_band_rad = 0.5235987755982988;
   std::string sensor = "ideal";         ///< --sensor: "ideal" or "rendered"
   // The rendered sensor only (apps/loop/rendered_sphere_sensor.h).
   std::string camera = "equirect:256x128";  ///< --camera: a full-sphere camera spec

@@ -104,6 +104,12 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
   const ClosedLoop3DOptions o = CanyonOptions(1.0);
   const control::WallFollower3D wall(ideal_B.grid(), o.wall);
   const control::TerrainFollower terrain(ideal_P.grid(), o.terrain);
+  // The windowed bands of docs/paper-3d.md Section 7b (the sim's defaults).
+  ClosedLoop3DOptions ow = o;
+  ow.wall.band_half_width_rad = Sim3DConfig{}.wall_band_rad;
+  ow.terrain.plane.band_half_width_rad = Sim3DConfig{}.ground_band_rad;
+  const control::WallFollower3D wall_w(ideal_B.grid(), ow.wall);
+  const control::TerrainFollower terrain_w(ideal_P.grid(), ow.terrain);
   const double dt = 0.02, v = 1.0;
   const Pose poses[] = {
       // Straight steps (no body rotation over the step): flow and commands compared.
@@ -144,6 +150,16 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
     }
     const control::Command3D wi = wall.Update(mB.flow), wr = wall.Update(rendered.flow_B());
     const control::Command3D ti = terrain.Update(mP.flow).plane, tr = terrain.Update(rendered.flow_P()).plane;
+    const control::Command3D wiw = wall_w.Update(mB.flow), wrw = wall_w.Update(rendered.flow_B());
+    const control::Command3D tiw = terrain_w.Update(mP.flow).plane,
+                             trw = terrain_w.Update(rendered.flow_P()).plane;
+    std::printf("rates %+.2f/%+.2f rad/s; full bands: yaw rendered %+.3f ideal %+.3f, pitch rendered "
+                "%+.3f ideal %+.3f; windowed: yaw rendered %+.3f ideal %+.3f, pitch rendered %+.3f "
+                "ideal %+.3f; ground rate full %.3f/%.3f windowed %.3f/%.3f (rendered/ideal)\n",
+                q.yaw_rate, q.pitch_rate, wr.rate_rad_per_s, wi.rate_rad_per_s, tr.rate_rad_per_s,
+                ti.rate_rad_per_s, wrw.rate_rad_per_s, wiw.rate_rad_per_s, trw.rate_rad_per_s,
+                tiw.rate_rad_per_s, tr.mu_in_plane_per_s, ti.mu_in_plane_per_s,
+                trw.mu_in_plane_per_s, tiw.mu_in_plane_per_s);
     if (q.yaw_rate != 0.0 || q.pitch_rate != 0.0) continue;
     ASSERT_TRUE(wi.flow_available && wr.flow_available);
     ASSERT_TRUE(ti.flow_available && tr.flow_available);

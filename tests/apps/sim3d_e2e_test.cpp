@@ -100,6 +100,8 @@ TEST_F(Cli3D, BadInputIsOneLineNamingTheCulprit) {
   ExpectFailure("sim --controller 3d --camera equirect:64x32", {"--camera", "ideal"});
   ExpectFailure("sim --controller 3d --laws sideways", {"--laws", "sideways"});
   ExpectFailure("sim --controller 3d --sphere-grid 63x32", {"--sphere-grid"});
+  ExpectFailure("sim --controller 3d --ground-band 100deg", {"--ground-band"});
+  ExpectFailure("sim --wall-band 30deg", {"--wall-band", "--controller 2d"});
   ExpectFailure("sim --controller 3d --height 2", {"--height", "--controller 3d"});
   ExpectFailure("sim --controller 3d --start 1,2,3", {"--start"});
   ExpectFailure("sim --controller 3d --start -90,2,0.05,0", {"--start", "canyon"});

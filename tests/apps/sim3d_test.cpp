@@ -233,6 +233,17 @@ TEST_F(Sim3D, BadInputThrowsAndLeavesNoFolder) {
   c.altitude_m = 0;
   expect_throw(c);
   c = {};
+  c.ground_band_rad = 0.05;  // keeps 0 of the 32 elevations
+  expect_throw(c);
+  try {
+    ValidateSim3DConfig(c);
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--ground-band"), std::string::npos) << e.what();
+  }
+  c = {};
+  c.wall_band_rad = 1.6;  // beyond pi/2
+  expect_throw(c);
+  c = {};
   c.flow_noise_rad_per_s = 0.1;
   c.flow_noise_rel = 0.1;
   expect_throw(c);

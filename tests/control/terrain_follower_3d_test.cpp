@@ -8,6 +8,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "control/single_plane.h"
 
@@ -113,6 +114,109 @@ TEST(TerrainFollower, ClosedLoopSettlesAtTheDesiredHeightOverFlatGround) {
   ASSERT_FALSE(log.collided);
   EXPECT_NEAR(log.samples.back().clearance_m, 1.0, 0.01);
   EXPECT_NEAR(log.samples.back().state.pitch_rad, 0.0, 0.01);
+}
+
+TEST(TerrainFollower, InPlaneRateOfTheGroundAloneIsVOverH) {
+  // DistanceMeasure::kInPlane's claim for one plane: mu_xy = v cos(psi_P) / h, and the
+  // level ground has psi_P = 0, so 1.0/s at h = 1 m, v = 1 m/s, for any pitch and for
+  // the full band as for a window (the band rule is exact for one plane).
+  constexpr double kTol = 1e-12;
+  const SphereGrid grid(64, 32);
+  const Eigen::Matrix3d R_BP = PitchFrame_R_BP();
+  for (double hw : {kPi / 2, 0.6}) {
+    TerrainFollowerParams p;
+    p.plane.band_half_width_rad = hw;
+    const TerrainFollower law(grid, p);
+    for (double pitch : {-0.4, 0.0, 0.25}) {
+      const Vehicle3DState s{Eigen::Vector3d(0, 0, 1.0), 0.2, pitch};
+      const SphereFlow f = SampleSphereFlow(grid, Vehicle3D::Orientation_WB(s) * R_BP, s.p_W,
+                                            Eigen::Vector3d(1, 0, 0), FlatGround());
+      EXPECT_NEAR(law.Update(f).plane.mu_in_plane_per_s, 1.0, kTol) << hw << " " << pitch;
+    }
+  }
+}
+
+// The canyon of worlds/builtin_worlds.cpp as half-spaces: floor z = 0, walls y = +-3.
+AnalyticScene3D CanyonScene() {
+  AnalyticScene3D s;
+  s.planes.push_back({Eigen::Vector3d(0, 0, -1), 0.0});
+  s.planes.push_back({Eigen::Vector3d(0, 1, 0), 3.0});
+  s.planes.push_back({Eigen::Vector3d(0, -1, 0), 3.0});
+  return s;
+}
+
+// Independent reference for the P-frame in-plane rate of a level body at p in the
+// canyon: kappa^P_y(a) = int_{-B}^{B} f_y(g) [rho(g) - rho(-g)] db by a fine midpoint
+// rule (the integrand has kinks where the nearest surface changes, so no grid rule is
+// exact), rho(g) = max(0, max_k n_k.g / d_k) of the convex free space, projected on the
+// fit's basis sin a sin 2a, cos a sin 2a over a fine uniform azimuth grid (orthogonal
+// there), mu_xy = hypot(a1, a2) / s3. With `additive`, rho(g) - rho(-g) is replaced by
+// sum_k n_k.g / d_k (each ray sees every plane): the ground alone then gives v / h.
+double InPlaneRateByQuadrature(const Eigen::Vector3d& p_W, double edge_rad, bool additive) {
+  const AnalyticScene3D scene = CanyonScene();
+  const Eigen::Matrix3d R_WP = PitchFrame_R_BP();  // level, yaw 0: R_WB = I
+  constexpr int kNa = 720, kNb = 6000;
+  const auto rho = [&](const Eigen::Vector3d& g_W) {
+    double r = 0;
+    for (const auto& pl : scene.planes) {
+      r = std::max(r, pl.normal_W.dot(g_W) / (pl.offset_m - pl.normal_W.dot(p_W)));
+    }
+    return r;
+  };
+  const auto rho_sum = [&](const Eigen::Vector3d& g_W) {
+    double r = 0;
+    for (const auto& pl : scene.planes) r += pl.normal_W.dot(g_W) / (pl.offset_m - pl.normal_W.dot(p_W));
+    return r;
+  };
+  double a1 = 0, a2 = 0, n1 = 0, n2 = 0;
+  for (int i = 0; i < kNa; ++i) {
+    const double a = kTwoPi * (i + 0.5) / kNa;
+    double ky = 0;
+    for (int j = 0; j < kNb; ++j) {
+      const double b = -edge_rad + 2 * edge_rad * (j + 0.5) / kNb;
+      const Eigen::Vector3d g_P = RayFromAzimuthElevation(a, b);
+      const Eigen::Vector3d g_W = R_WP * g_P;
+      const double drho = additive ? rho_sum(g_W) : rho(g_W) - rho(-g_W);
+      // f = -(v - (v.g) g) with v = e_x (P), y component: (v.g) g_y.
+      ky += g_P.x() * g_P.y() * drho;
+    }
+    ky *= 2 * edge_rad / kNb;
+    const double b1 = std::sin(a) * std::sin(2 * a), b2 = std::cos(a) * std::sin(2 * a);
+    a1 += b1 * ky, n1 += b1 * b1;
+    a2 += b2 * ky, n2 += b2 * b2;
+  }
+  return std::hypot(a1 / n1, a2 / n2) / BandShapeForEdge(edge_rad).s3;
+}
+
+TEST(TerrainFollower, InPlaneRateInTheCanyonCornerIsTheOcclusionDeficit) {
+  // 1 m from the left wall and 1 m above the floor (the canyon's start), v = 1 m/s.
+  // The fit is linear in kappa, and additive band integrals give the ground's v / h =
+  // 1.0/s exactly; the ideal in-plane rate is below it only because the rays that see
+  // both the near wall and the floor contribute max(.) instead of the sum (the wall
+  // hides the floor beyond it). The 64 x 32 grid's rule is not exact on the kinked
+  // integrand: measured 0.0006 (full band) and 0.0011 (45 deg) from the fine
+  // quadrature (30 deg: see the printout), so a 0.005 tolerance.
+  constexpr double kGridTol = 0.005, kQuadTol = 1e-3;  // kQuadTol: midpoint h^2 on 6000 nodes
+  const SphereGrid grid(64, 32);
+  const Eigen::Vector3d p_W(0, 2, 1);
+  for (double hw : {kPi / 2, kPi / 4, kPi / 6}) {
+    TerrainFollowerParams tp;
+    tp.plane.band_half_width_rad = hw;
+    const TerrainFollower law(grid, tp);
+    const double edge = BandEdgeRad(grid, hw);
+    const SphereFlow f = SampleSphereFlow(grid, PitchFrame_R_BP(), p_W, Eigen::Vector3d(1, 0, 0),
+                                          CanyonScene());
+    const double mu_grid = law.Update(f).plane.mu_in_plane_per_s;
+    const double mu_ref = InPlaneRateByQuadrature(p_W, edge, false);
+    EXPECT_NEAR(InPlaneRateByQuadrature(p_W, edge, true), 1.0, kQuadTol) << hw;
+    EXPECT_NEAR(mu_grid, mu_ref, kGridTol) << hw;
+    std::printf("band half-width %.3f rad: in-plane rate %.4f/s on 64x32, %.4f/s by quadrature\n",
+                hw, mu_grid, mu_ref);
+    if (hw == kPi / 2) {
+      EXPECT_LT(mu_ref, 0.75);  // the measured 0.69/s of docs/paper-3d.md 9b
+      EXPECT_GT(mu_ref, 0.6);
+    }
+  }
 }
 
 }  // namespace

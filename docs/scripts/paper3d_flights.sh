@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Reproduces the flight table of docs/paper-3d.md Section 9b (60 s, seed 11, canyon and
+# terrain, ideal and rendered sensors, with and without 11.6 % flow noise) and prints
+# each run's bands. Usage: docs/scripts/paper3d_flights.sh [BUILD_DIR] [OUT]
+#   (defaults: build, runs/paper3d-flights; 26 runs, about 8 min on 2 cores)
+#   summarise only: docs/scripts/paper3d_flights.sh --summary OUT
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+summary() {
+python3 - "$1" <<'PY'
+import csv, json, math, pathlib, sys
+root = pathlib.Path(sys.argv[1])
+for d in sorted(p for p in root.iterdir() if (p / "summary.json").exists()):
+    s = json.loads((d / "summary.json").read_text())
+    rows = list(csv.DictReader(open(d / "trajectory.csv")))
+    late = [r for r in rows if float(r["t"]) >= 10.0]
+    alt = [float(r["altitude"]) for r in late if math.isfinite(float(r["altitude"]))]
+    wall = [3.0 - abs(float(r["y"])) for r in late]
+    x = [float(r["x"]) for r in rows]
+    txt = f"{d.name:34s} coll {s['collisions']}  flown {s['sim_time_s']:5.1f} s  min clearance {s['min_clearance_m']:.2f} m"
+    if alt: txt += f"  altitude [{min(alt):.2f}, {max(alt):.2f}] mean {sum(alt)/len(alt):.2f} m"
+    if s["world"] == "canyon":
+        txt += f"  nearer wall [{min(wall):.2f}, {max(wall):.2f}] m  x {x[0]:.0f} -> {x[-1]:.0f} m"
+    print(txt)
+PY
+}
+if [[ "${1:-}" == "--summary" ]]; then summary "$2"; exit 0; fi
+exe=${1:-build}/bin/wallflow
+out=${2:-runs/paper3d-flights}
+mkdir -p "$out"
+run() {  # name, then sim options
+  local name=$1; shift
+  nice "$exe" sim --controller 3d --duration 60s --seed 11 --no-progress --out "$out/$name" "$@" > /dev/null
+}
+for world in canyon terrain; do
+  for sensor in ideal rendered; do
+    run "$world-$sensor" --world "$world" --sensor "$sensor"
+    run "$world-$sensor-noise" --world "$world" --sensor "$sensor" --flow-noise-rel 0.116
+  done
+done
+run canyon-rendered-wall-only --world canyon --sensor rendered --laws wall
+# Section 7b: the band windows (wall band / ground band); 90/90 is the paper's full band.
+for bands in 90/90 90/45 90/30 90/60 30/30 60/30 30/45; do
+  run "canyon-rendered-bands-${bands/\//-}" --world canyon --sensor rendered \
+    --wall-band "${bands%/*}deg" --ground-band "${bands#*/}deg"
+done
+for world in canyon terrain; do
+  for sensor in ideal rendered; do
+    run "$world-$sensor-bands-90-90" --world "$world" --sensor "$sensor" --wall-band 90deg --ground-band 90deg
+    run "$world-$sensor-bands-90-90-noise" --world "$world" --sensor "$sensor" --wall-band 90deg \
+      --ground-band 90deg --flow-noise-rel 0.116
+  done
+done
+run canyon-rendered-wall-only-bands-90 --world canyon --sensor rendered --laws wall --wall-band 90deg
+summary "$out"
