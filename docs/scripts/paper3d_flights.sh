@@ -53,3 +53,14 @@ for world in canyon terrain; do
 done
 run canyon-rendered-wall-only-bands-90 --world canyon --sensor rendered --laws wall --wall-band 90deg
 summary "$out"
+# The two time-series figures of Section 9b (full vs windowed bands).
+build=${1:-build}
+g++ -std=c++20 -O2 -I. -I/usr/include/eigen3 -isystem /usr/include/opencv4 \
+  docs/scripts/paper3d_flight_plots.cpp "$build/apps/libwallflow_loop.a" \
+  "$build/render/libwallflow_render.a" $(pkg-config --libs opencv4) -lfmt -ltbb -lembree3 \
+  -o "$build/paper3d_flight_plots"
+"$build/paper3d_flight_plots" "$out" docs/img
+for n in canyon-ideal canyon-rendered canyon-rendered-noise canyon-rendered-wall-only terrain-ideal \
+    terrain-rendered; do
+  cp "$out/$n/map.png" "docs/img/paper3d-$n.png"
+done

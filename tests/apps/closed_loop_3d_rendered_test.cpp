@@ -15,6 +15,9 @@
 #include "apps/loop/sim3d_run.h"
 #include "control/terrain_follower.h"
 #include "render/renderer.h"
+#include "render/true_flow.h"
+#include "vision/camera_model.h"
+#include "vision/resampling.h"
 #include "worlds/world.h"
 
 namespace wallflow::loop {
@@ -84,7 +87,10 @@ void MeasureStep(RenderedSphereSensor& rendered, const control::Vehicle3D& vehic
 //   the gap filling or the pole rows (each replaced by the ideal in turn,
 //   docs/paper-3d.md Section 9b; PitchFrameFlowIsTheBodyFlowRotatedOntoP below): the
 //   rendered flow of the near wall, 14-17 % RMS off, alone moves the pitch command
-//   by 0.13-0.30 rad/s, so no tighter bound is earned.
+//   by 0.13-0.30 rad/s, so no tighter bound is earned. With the sim's windowed bands
+//   (45 / 30 deg, docs/paper-3d.md Section 7b; printed too) the pitch commands are
+//   0.13, 0.22, 0.12 rad/s apart and the yaw commands 0.20, 0.13, 0.35: still no bound
+//   asserted; the windows pay off in closed loop, not at single poses.
 // - on turning steps (0.2-0.3 rad/s) the commands are NOT within any useful bound:
 //   measured differences up to 0.6 rad/s (a 0.3 rad/s pitch rate doubled the pitch
 //   command). The flow still passes kFlowRelRms; the band integrals are sensitive to
@@ -166,6 +172,77 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
     EXPECT_NEAR(wr.rate_rad_per_s, wi.rate_rad_per_s, kRateAbs) << "yaw rate";
     std::printf("yaw rate: rendered %+.3f ideal %+.3f; pitch rate: rendered %+.3f ideal %+.3f rad/s\n",
                 wr.rate_rad_per_s, wi.rate_rad_per_s, tr.rate_rad_per_s, ti.rate_rad_per_s);
+  }
+}
+
+// Under rotation, is the error derotation (or the step's lag) or the flow estimate?
+// The same frames and the same resampler with its gyro derotation, fed with the
+// renderer's true pixel flow of the step instead of DIS's: that route differs from the
+// ideal midpoint flow only by the chord of a 0.006 rad step and bilinear sampling
+// (kTrueRouteRelRms: measured 0.005-0.013 up to 0.8 rad/s), so derotation and timing
+// are right if it stays small while the DIS route's error grows with the rotation
+// (measured, printed: 0.20 straight, 0.19 yawing at 0.3 rad/s, 0.25 and 0.53 pitching
+// at 0.3 and 0.8 rad/s; 0.38-0.69 near the poles). Compared on the samples valid in all
+// three (the true route has no sky rule), separately near the equirect's poles
+// (|b| > 60 deg).
+constexpr double kTrueRouteRelRms = 0.03;
+
+TEST(RenderedSphereSensor, UnderRotationTheDerotationIsRightAndTheErrorIsTheFlowEstimate) {
+  const render::Scene scene = SceneOf("canyon");
+  RenderedSphereSensorParams rp;
+  RenderedSphereSensor rendered(scene, rp);
+  IdealSphereSensorParams ip;
+  const IdealSphereSensor ideal_B(scene, ip);
+  const vision::CameraRig rig{vision::CameraModel::Parse(rp.camera), rp.R_BC};
+  const render::RayTable rays(rig);
+  vision::SphereResamplerParams sp;
+  sp.n_azimuth = rp.n_azimuth;
+  sp.n_elevation = rp.n_elevation;
+  sp.min_support = rp.min_support;
+  const vision::SphereResampler resampler(rig, sp);
+  const double dt = 0.02, v = 1.0;
+  const control::Vehicle3D vehicle(v);
+  std::mt19937_64 rng(1);
+  const Pose poses[] = {{{-60, 2.0, 1.0}, 0.0, 0.0, 0.0, 0.0},
+                        {{-60, 2.0, 1.0}, 0.0, 0.0, 0.3, 0.0},
+                        {{-60, 2.0, 1.0}, 0.0, 0.0, 0.0, 0.3},
+                        {{-60, 2.0, 1.0}, 0.0, 0.0, 0.0, 0.8}};
+  for (const Pose& q : poses) {
+    const control::Vehicle3DState s0{q.p_W, q.yaw, q.pitch};
+    const control::Vehicle3DState s1 = vehicle.Step(s0, {q.yaw_rate, q.pitch_rate}, dt);
+    MeasureStep(rendered, vehicle, q, dt);
+    const RenderedMeasurement& m = *rendered.last_image();
+    Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity(), X1 = X0;
+    X0.linear() = control::Vehicle3D::Orientation_WB(s0);
+    X0.translation() = s0.p_W;
+    X1.linear() = control::Vehicle3D::Orientation_WB(s1);
+    X1.translation() = s1.p_W;
+    const vision::PixelFlow truth = render::ComputeTrueFlow(rays, m.frame0.depth_m, X0, X1, scene);
+    const Eigen::Vector3d w_B = BodyRateBetween(X0.linear(), X1.linear(), dt);
+    const control::SphereFlow via_true = resampler.Resample(truth, dt, w_B);
+    const control::SphereFlow via_dis = resampler.Resample(m.pixel_flow, dt, m.gyro_w_WB_B);
+    const control::Vehicle3DState sm = vehicle.Step(s0, {q.yaw_rate, q.pitch_rate}, dt / 2);
+    const auto ideal = ideal_B.Measure(control::Vehicle3D::Orientation_WB(sm), sm.p_W,
+                                       Eigen::Vector3d(v, 0, 0), rng);
+    double e_true[2] = {0, 0}, e_dis[2] = {0, 0}, ref[2] = {0, 0};
+    const control::SphereGrid& g = ideal.flow.grid;
+    for (std::size_t j = 0; j < g.n_elevation(); ++j) {
+      for (std::size_t i = 0; i < g.n_azimuth(); ++i) {
+        const std::size_t k = g.index(i, j);
+        if (!ideal.flow.valid[k] || !via_true.valid[k] || !via_dis.valid[k]) continue;
+        const int r = std::abs(g.beta_rad(j)) > 60.0 * kPi / 180.0 ? 1 : 0;
+        e_true[r] += (via_true.flow_B[k] - ideal.flow.flow_B[k]).squaredNorm();
+        e_dis[r] += (via_dis.flow_B[k] - ideal.flow.flow_B[k]).squaredNorm();
+        ref[r] += ideal.flow.flow_B[k].squaredNorm();
+      }
+    }
+    for (int r = 0; r < 2; ++r) {
+      const double t = std::sqrt(e_true[r] / ref[r]), d = std::sqrt(e_dis[r] / ref[r]);
+      std::printf("yaw rate %.1f pitch rate %.1f rad/s, %s: relative RMS error true-flow route "
+                  "%.3f, DIS route %.3f\n",
+                  q.yaw_rate, q.pitch_rate, r ? "|b| > 60 deg" : "|b| <= 60 deg", t, d);
+      EXPECT_LT(t, kTrueRouteRelRms) << "yaw rate " << q.yaw_rate << " pitch rate " << q.pitch_rate;
+    }
   }
 }
 
@@ -253,6 +330,30 @@ TEST(ClosedLoop3DRendered, ShortCanyonFlightKeepsItsClearance) {
   EXPECT_EQ(with_yaw, r.samples.size()) << "the wall law has a command at every step";
   EXPECT_GT(r.stage_times.render_ms, 0.0);
   EXPECT_GT(r.stage_times.flow_ms, 0.0);
+}
+
+TEST(ClosedLoop3DRendered, WindowedBandsFollowTheCanyonWallWithBothLaws) {
+  // The sim's default windows (docs/paper-3d.md Section 7b), 15 s from the start. With the
+  // paper's full bands this flight crosses the canyon at t = 8-12 s (nearer wall 3.0 m at
+  // t = 11 s, Section 9b), so a wall band of [0.6, 1.3] m after 5 s tells them apart;
+  // the windowed 60 s flight measured [0.81, 0.88] m from the wall and [0.87, 1.02] m
+  // above the floor, the bounds leave room for the DIS error (Section 9b).
+  const render::Scene scene = SceneOf("canyon");
+  RenderedSphereSensor sensor(scene, RenderedSphereSensorParams{});
+  ClosedLoop3DOptions o = CanyonOptions(15.0);
+  o.wall.band_half_width_rad = Sim3DConfig{}.wall_band_rad;
+  o.terrain.plane.band_half_width_rad = Sim3DConfig{}.ground_band_rad;
+  const ClosedLoop3DResult r = RunClosedLoop3D(scene, sensor, CanyonStart(), o);
+  EXPECT_EQ(r.collisions, 0u);
+  ASSERT_EQ(r.samples.size(), 751u);
+  for (const auto& f : r.samples) {
+    if (f.t_s < 5.0) continue;
+    const double wall_m = 3.0 - std::abs(f.state.p_W.y());
+    EXPECT_GT(wall_m, 0.6) << "t = " << f.t_s;
+    EXPECT_LT(wall_m, 1.3) << "t = " << f.t_s;
+    EXPECT_GT(f.altitude_m, 0.6) << "t = " << f.t_s;
+    EXPECT_LT(f.altitude_m, 1.3) << "t = " << f.t_s;
+  }
 }
 
 TEST(ClosedLoop3DRendered, SameSeedGivesIdenticalTrajectoriesOnOneAndTwoThreads) {
