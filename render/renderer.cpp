@@ -128,6 +128,32 @@ struct alignas(64) ShadingRecord {
 };
 static_assert(sizeof(ShadingRecord) == 64);
 
+/// A grey pyramid for the AVX2 kernel: each row followed by a copy of its
+/// first texel, so that the two texels of a bilinear row (i0 and i0 + 1
+/// wrapped) are one unaligned 64-bit load, and the level tables in 16 slots
+/// (looked up by register permutes instead of gathers).
+struct PaddedGrey {
+  static constexpr int kMaxLevels = 16;  ///< Up to 32768 texels a side.
+  std::vector<float> texels;
+  alignas(32) int width[kMaxLevels] = {}, height[kMaxLevels] = {}, offset[kMaxLevels] = {};
+  int num_levels = 0;  ///< 0 if the texture has more levels than kMaxLevels.
+  PaddedGrey() = default;
+  explicit PaddedGrey(const MipTexture::GreyLevels& g) {
+    if (g.num_levels > kMaxLevels) return;
+    num_levels = g.num_levels;
+    for (int l = 0; l < g.num_levels; ++l) {
+      width[l] = g.width[l];
+      height[l] = g.height[l];
+      offset[l] = static_cast<int>(texels.size());
+      for (int r = 0; r < g.height[l]; ++r) {
+        const float* row = g.texels + g.offset[l] + static_cast<std::size_t>(r) * g.width[l];
+        texels.insert(texels.end(), row, row + g.width[l]);
+        texels.push_back(row[0]);
+      }
+    }
+  }
+};
+
 }  // namespace
 
 /// What the renderer keeps per scene: decoded textures and the shading records.
@@ -136,7 +162,8 @@ struct Renderer::Shading {
   std::vector<std::unique_ptr<MipTexture>> images;
   std::vector<std::unique_ptr<ProceduralTile>> tiles;
   std::vector<const MipTexture*> grey_textures{nullptr}, image_textures{nullptr};
-  std::vector<MipTexture::GreyLevels> grey_levels{MipTexture::GreyLevels{}};  ///< Of grey_textures.
+  std::vector<PaddedGrey> grey_padded{PaddedGrey{}};  ///< Of grey_textures, for the AVX2 kernel.
+  bool padded_ok = true;  ///< Every grey texture has at most PaddedGrey::kMaxLevels levels.
   std::vector<Record> records;  ///< All meshes' triangles, then the sky record.
   std::vector<unsigned> first_record;  ///< Per mesh.
   unsigned sky_record = 0;  ///< Flat sky grey, Lambert 1, not textured.
@@ -265,7 +292,8 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
   sh.sky_record = static_cast<unsigned>(sh.records.size());
   sh.records.push_back(sky);
   for (std::size_t k = 1; k < sh.grey_textures.size(); ++k) {
-    sh.grey_levels.push_back(sh.grey_textures[k]->grey_levels());
+    sh.grey_padded.push_back(PaddedGrey(sh.grey_textures[k]->grey_levels()));
+    sh.padded_ok = sh.padded_ok && sh.grey_padded.back().num_levels > 0;
   }
 }
 
@@ -419,28 +447,57 @@ WALLFLOW_AVX2 inline void WrapPair8(__m256 coord, __m256i n, __m256i* i0, __m256
   *i1 = _mm256_sub_epi32(k1, _mm256_and_si256(_mm256_cmpgt_epi32(k1, n_minus_1), n));
 }
 
+/// table[l] per lane for a 16-entry table (l in [0, 16)): two permutes.
+WALLFLOW_AVX2 inline __m256i Lookup16(const int* table, __m256i l) {
+  const __m256i lo = _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(table)), l);
+  const __m256i hi = _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(table + 8)), l);
+  return _mm256_blendv_epi8(lo, hi, _mm256_cmpgt_epi32(l, _mm256_set1_epi32(7)));
+}
+
+/// Texel pairs (i, i + 1) at per-lane texel index `at`: the first in .first,
+/// the second in .second, lanes in order.
+WALLFLOW_AVX2 inline void GatherPairs(const float* texels, __m256i at, __m256* first, __m256* second) {
+  // Eight 64-bit loads: cheaper than AVX2's gathers on the AMD cores measured.
+  alignas(32) int i[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(i), at);
+  const auto pair = [texels](int k) { return reinterpret_cast<const double*>(texels + k); };
+  const __m128d q0 = _mm_loadh_pd(_mm_load_sd(pair(i[0])), pair(i[1]));
+  const __m128d q1 = _mm_loadh_pd(_mm_load_sd(pair(i[2])), pair(i[3]));
+  const __m128d q2 = _mm_loadh_pd(_mm_load_sd(pair(i[4])), pair(i[5]));
+  const __m128d q3 = _mm_loadh_pd(_mm_load_sd(pair(i[6])), pair(i[7]));
+  const __m256 a = _mm256_castpd_ps(_mm256_set_m128d(q1, q0));
+  const __m256 b = _mm256_castpd_ps(_mm256_set_m128d(q3, q2));
+  // a = lanes 0-3 as (x, y) pairs, b = lanes 4-7; shuffle gives lanes
+  // (0 1 4 5 | 2 3 6 7), the 64-bit permute puts them in order.
+  *first = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(a, b, 0x88)), 0xD8));
+  *second = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(a, b, 0xDD)), 0xD8));
+}
+
 /// GreyBilinear at per-lane level l.
-WALLFLOW_AVX2 inline __m256 GreyBilinear8(const MipTexture::GreyLevels& g, __m256i l, __m256 s, __m256 t) {
-  const __m256i w = _mm256_i32gather_epi32(g.width, l, 4);
-  const __m256i h = _mm256_i32gather_epi32(g.height, l, 4);
-  const __m256i offset = _mm256_i32gather_epi32(g.offset, l, 4);
+WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i l, __m256 s, __m256 t) {
+  const __m256i w = Lookup16(g.width, l);
+  const __m256i h = Lookup16(g.height, l);
+  const __m256i offset = Lookup16(g.offset, l);
   __m256i x0, x1, y0, y1;
   __m256 ax, ay;
   WrapPair8(s, w, &x0, &x1, &ax);
   WrapPair8(_mm256_sub_ps(_mm256_set1_ps(1.0f), t), h, &y0, &y1, &ay);
-  const __m256i r0 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y0, w));
-  const __m256i r1 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y1, w));
-  const __m256 p00 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r0, x0), 4);
-  const __m256 p01 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r0, x1), 4);
-  const __m256 p10 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r1, x0), 4);
-  const __m256 p11 = _mm256_i32gather_ps(g.texels, _mm256_add_epi32(r1, x1), 4);
+  // Padded rows: pitch w + 1, texel x1 is the one after x0 (the pad copies
+  // column 0 when x0 = w - 1), so x1 itself is not needed.
+  const __m256i pitch = _mm256_add_epi32(w, _mm256_set1_epi32(1));
+  const __m256i r0 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y0, pitch));
+  const __m256i r1 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y1, pitch));
+  __m256 p00, p01, p10, p11;
+  GatherPairs(g.texels.data(), _mm256_add_epi32(r0, x0), &p00, &p01);
+  GatherPairs(g.texels.data(), _mm256_add_epi32(r1, x0), &p10, &p11);
+  (void)x1;  // Implied by the padding.
   const __m256 top = _mm256_add_ps(p00, _mm256_mul_ps(ax, _mm256_sub_ps(p01, p00)));
   const __m256 bottom = _mm256_add_ps(p10, _mm256_mul_ps(ax, _mm256_sub_ps(p11, p10)));
   return _mm256_add_ps(top, _mm256_mul_ps(ay, _mm256_sub_ps(bottom, top)));
 }
 
 /// MipTexture::SampleGrey for 8 lanes.
-WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const MipTexture::GreyLevels& g, __m256 s, __m256 t, __m256 fp) {
+WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const PaddedGrey& g, __m256 s, __m256 t, __m256 fp) {
   const int last = g.num_levels - 1;
   // FastLog2: exponent plus mantissa fraction, from the bits.
   const __m256i bits = _mm256_castps_si256(fp);
@@ -469,7 +526,7 @@ WALLFLOW_AVX2 inline void Pick(bool first, __m256 mask, float x, __m256& v) {
   v = first ? _mm256_set1_ps(x) : _mm256_blendv_ps(v, _mm256_set1_ps(x), mask);
 }
 
-WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const MipTexture::GreyLevels* grey_levels,
+WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const PaddedGrey* grey_levels,
                                    const unsigned* index, const HitPacket16& hits, const RayPacket16& rays,
                                    const float* pixel_angle, float filter, std::uint8_t sky, PacketBytes& out) {
   for (int j = 0; j < 16; j += 8) {
@@ -557,7 +614,7 @@ WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const MipTextur
 }
 #else
 bool CpuHasAvx2() { return false; }
-void ShadePacketAvx2(const ShadingRecord*, const MipTexture::GreyLevels*, const unsigned*, const HitPacket16&,
+void ShadePacketAvx2(const ShadingRecord*, const PaddedGrey*, const unsigned*, const HitPacket16&,
                      const RayPacket16&, const float*, float, std::uint8_t, PacketBytes&) {
   throw std::logic_error("render: AVX2 shading on a CPU without it");
 }
@@ -595,7 +652,8 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
   const unsigned sky_record = sh.sky_record;
   const float filter = options_.filter_textures ? 1.0f : 0.0f;
   const std::uint8_t sky = ToByte(options_.sky_grey);
-  const bool avx2 = options_.simd && CpuHasAvx2();
+  const bool avx2 = options_.simd && sh.padded_ok && CpuHasAvx2();
+  const bool has_images = sh.image_textures.size() > 1;
 
   TraceTiles(*scene_, *rays_, X_WB, [&](const int* pixels, int n, const RayPacket16& rays,
                                         const HitPacket16& hits, const float* pixel_angle) {
@@ -607,11 +665,13 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
       const unsigned m = hits.mesh[k];
       const bool hit = m != HitPacket16::kNoHit;
       index[k] = hit ? first_record[hit ? m : 0] + hits.triangle[k] : sky_record;
-      any_image |= records[index[k]].image != 0;
+    }
+    if (has_images) {
+      for (int k = 0; k < 16; ++k) any_image |= records[index[k]].image != 0;
     }
     PacketBytes out;
     if (avx2 && !any_image) {
-      ShadePacketAvx2(records, sh.grey_levels.data(), index, hits, rays, pixel_angle, filter, sky, out);
+      ShadePacketAvx2(records, sh.grey_padded.data(), index, hits, rays, pixel_angle, filter, sky, out);
     } else {
       ShadePacket(records, sh.grey_textures.data(), sh.image_textures.data(), index, hits, rays,
                   pixel_angle, filter, sky, out);

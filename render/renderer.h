@@ -53,6 +53,8 @@ class RayTable {
   int height() const { return rig_.model.height(); }
   /// Pixel index = row * width + col.
   bool has_ray(int index) const { return has_ray_[index] != 0; }
+  /// has_ray for all pixels, row-major: 1 or 0.
+  const std::uint8_t* has_ray_data() const { return has_ray_.data(); }
   /// Unit ray in C through the centre of pixel `index` (zero if !has_ray).
   const Eigen::Vector3f& ray_C(int index) const { return rays_C_[index]; }
   /// The pixel's angular size in radians: the larger of the angles between the

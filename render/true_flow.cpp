@@ -3,11 +3,16 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "vision/motion_field.h"
@@ -108,7 +113,7 @@ struct PanoramaParams {
 /// the image, the range from camera 2, and ok = 1 where the point projects
 /// (finite depth; the cylinder: inside its band).
 template <bool kEquirect>
-void ProjectRow(const PanoramaParams& q, const float* __restrict rx, const float* __restrict ry,
+[[gnu::always_inline]] inline void ProjectRow(const PanoramaParams& q, const float* __restrict rx, const float* __restrict ry,
                 const float* __restrict rz, const float* __restrict depth1, int w, float centre_v,
                 float* __restrict du_out, float* __restrict dv_out, float* __restrict u2_out,
                 float* __restrict v2_out, float* __restrict range2_out, float* __restrict ok_out) {
@@ -159,6 +164,141 @@ void ProjectRow(const PanoramaParams& q, const float* __restrict rx, const float
   }
 }
 
+// ProjectRow compiled twice, for AVX2 and for the baseline, chosen once at
+// load time (GCC's target_clones): 8 lanes instead of 4. No FMA in either
+// (AVX2 does not enable it), so both give the same bits.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define WALLFLOW_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define WALLFLOW_CLONES
+#endif
+
+WALLFLOW_CLONES void ProjectRowEquirect(const PanoramaParams& q, const float* __restrict rx,
+                                        const float* __restrict ry, const float* __restrict rz,
+                                        const float* __restrict depth1, int w, float centre_v,
+                                        float* __restrict du, float* __restrict dv, float* __restrict u2,
+                                        float* __restrict v2, float* __restrict range2, float* __restrict ok) {
+  ProjectRow<true>(q, rx, ry, rz, depth1, w, centre_v, du, dv, u2, v2, range2, ok);
+}
+
+WALLFLOW_CLONES void ProjectRowCylinder(const PanoramaParams& q, const float* __restrict rx,
+                                        const float* __restrict ry, const float* __restrict rz,
+                                        const float* __restrict depth1, int w, float centre_v,
+                                        float* __restrict du, float* __restrict dv, float* __restrict u2,
+                                        float* __restrict v2, float* __restrict range2, float* __restrict ok) {
+  ProjectRow<false>(q, rx, ry, rz, depth1, w, centre_v, du, dv, u2, v2, range2, ok);
+}
+
+/// floor for |x| < 2^31 without a libm call.
+inline int FloorToInt(float x) {
+  const int i = static_cast<int>(x);
+  return x < static_cast<float>(i) ? i - 1 : i;
+}
+
+/// A projected panorama row's flow and validity with the occlusion test of
+/// DepthVisibility (panoramas wrap), columns [c_begin, w), branch-free: the same
+/// operations as DepthVisibility, the same bits. Lanes that do not project are
+/// looked up at a harmless (0.5, 0.5) and then masked.
+void FinishRowDepth(const float* du, const float* dv, const float* u2, const float* v2,
+                    const float* range2, const float* ok, const std::uint8_t* has_ray,
+                    const float* depth2, int c_begin, int w, int h, float rel, float abs_m, float* flow,
+                    std::uint8_t* valid) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const int r_max = std::max(0, h - 2);
+  for (int c = c_begin; c < w; ++c) {
+    const bool projects = (ok[c] != 0.0f) & (has_ray[c] != 0);
+    const float u = projects ? u2[c] : 0.5f, v = projects ? v2[c] : 0.5f;
+    const int c0 = FloorToInt(u - 0.5f);
+    const int r0 = std::min(std::max(FloorToInt(v - 0.5f), 0), r_max);
+    const int r1 = std::min(r0 + 1, h - 1);
+    const int ca = c0 < 0 ? c0 + w : c0;
+    const int cb = c0 + 1 >= w ? c0 + 1 - w : c0 + 1;
+    const float aa = depth2[r0 * w + ca], ab = depth2[r0 * w + cb];
+    const float ba = depth2[r1 * w + ca], bb = depth2[r1 * w + cb];
+    const float lo = std::min(std::min(aa, ab), std::min(ba, bb));
+    const float hi = std::max(std::max(aa, ab), std::max(ba, bb));
+    const float nearer = range2[c] * (1.0f - rel) - abs_m - (hi - lo);
+    const bool shown = projects & ((hi == kInf) | !(hi < nearer));
+    flow[2 * c] = shown ? du[c] : 0.0f;
+    flow[2 * c + 1] = shown ? dv[c] : 0.0f;
+    valid[c] = shown ? 255 : 0;
+  }
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define WALLFLOW_AVX2 __attribute__((target("avx2")))
+bool CpuHasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
+WALLFLOW_AVX2 inline __m256i FloorToInt8(__m256 x) {
+  const __m256i i = _mm256_cvttps_epi32(x);
+  return _mm256_add_epi32(i, _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_cvtepi32_ps(i), _CMP_LT_OQ)));
+}
+
+/// FinishRowDepth with AVX2, 8 columns at a time (gathers for the four depth
+/// pixels), the tail by FinishRowDepth. The same operations: the same bits.
+WALLFLOW_AVX2 void FinishRowDepthAvx2(const float* du, const float* dv, const float* u2, const float* v2,
+                                      const float* range2, const float* ok, const std::uint8_t* has_ray,
+                                      const float* depth2, int w, int h, float rel, float abs_m, float* flow,
+                                      std::uint8_t* valid) {
+  const __m256i vw = _mm256_set1_epi32(w), one = _mm256_set1_epi32(1), zero = _mm256_setzero_si256();
+  const __m256i r_max = _mm256_set1_epi32(std::max(0, h - 2)), h_1 = _mm256_set1_epi32(h - 1);
+  const __m256i w_1 = _mm256_set1_epi32(w - 1);
+  const __m256 half = _mm256_set1_ps(0.5f), keep = _mm256_set1_ps(1.0f - rel), abs_v = _mm256_set1_ps(abs_m);
+  const __m256 inf = _mm256_set1_ps(std::numeric_limits<float>::infinity());
+  int c = 0;
+  for (; c + 8 <= w; c += 8) {
+    const __m128i ray8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(has_ray + c));
+    const __m256i has = _mm256_cvtepu8_epi32(ray8);
+    const __m256 projects = _mm256_and_ps(
+        _mm256_cmp_ps(_mm256_loadu_ps(ok + c), _mm256_setzero_ps(), _CMP_NEQ_UQ),
+        _mm256_castsi256_ps(_mm256_xor_si256(_mm256_cmpeq_epi32(has, zero), _mm256_set1_epi32(-1))));
+    const __m256 u = _mm256_blendv_ps(half, _mm256_loadu_ps(u2 + c), projects);
+    const __m256 v = _mm256_blendv_ps(half, _mm256_loadu_ps(v2 + c), projects);
+    const __m256i c0 = FloorToInt8(_mm256_sub_ps(u, half));
+    const __m256i r0 = _mm256_min_epi32(_mm256_max_epi32(FloorToInt8(_mm256_sub_ps(v, half)), zero), r_max);
+    const __m256i r1 = _mm256_min_epi32(_mm256_add_epi32(r0, one), h_1);
+    const __m256i ca = _mm256_add_epi32(c0, _mm256_and_si256(_mm256_cmpgt_epi32(zero, c0), vw));
+    const __m256i c1 = _mm256_add_epi32(c0, one);
+    const __m256i cb = _mm256_sub_epi32(c1, _mm256_and_si256(_mm256_cmpgt_epi32(c1, w_1), vw));
+    const __m256i row0 = _mm256_mullo_epi32(r0, vw), row1 = _mm256_mullo_epi32(r1, vw);
+    const __m256 aa = _mm256_i32gather_ps(depth2, _mm256_add_epi32(row0, ca), 4);
+    const __m256 ab = _mm256_i32gather_ps(depth2, _mm256_add_epi32(row0, cb), 4);
+    const __m256 ba = _mm256_i32gather_ps(depth2, _mm256_add_epi32(row1, ca), 4);
+    const __m256 bb = _mm256_i32gather_ps(depth2, _mm256_add_epi32(row1, cb), 4);
+    // std::min(a, b) = b < a ? b : a and std::max(a, b) = a < b ? b : a; with
+    // no NaN (depths are >= 0 or +inf) min_ps/max_ps pick the same values.
+    const __m256 lo = _mm256_min_ps(_mm256_min_ps(aa, ab), _mm256_min_ps(ba, bb));
+    const __m256 hi = _mm256_max_ps(_mm256_max_ps(aa, ab), _mm256_max_ps(ba, bb));
+    const __m256 nearer = _mm256_sub_ps(_mm256_sub_ps(_mm256_mul_ps(_mm256_loadu_ps(range2 + c), keep), abs_v),
+                                        _mm256_sub_ps(hi, lo));
+    const __m256 visible = _mm256_or_ps(_mm256_cmp_ps(hi, inf, _CMP_EQ_OQ), _mm256_cmp_ps(hi, nearer, _CMP_NLT_UQ));
+    const __m256 shown = _mm256_and_ps(projects, visible);
+    const __m256 fu = _mm256_and_ps(shown, _mm256_loadu_ps(du + c));
+    const __m256 fv = _mm256_and_ps(shown, _mm256_loadu_ps(dv + c));
+    // Interleave (du, dv) pairs: lanes 0-3 then 4-7.
+    const __m256 lo_pairs = _mm256_unpacklo_ps(fu, fv), hi_pairs = _mm256_unpackhi_ps(fu, fv);
+    _mm256_storeu_ps(flow + 2 * c, _mm256_permute2f128_ps(lo_pairs, hi_pairs, 0x20));
+    _mm256_storeu_ps(flow + 2 * c + 8, _mm256_permute2f128_ps(lo_pairs, hi_pairs, 0x31));
+    const __m256i m = _mm256_castps_si256(shown);
+    const __m128i m16 = _mm_packs_epi32(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1));
+    const __m128i m8 = _mm_packs_epi16(m16, m16);
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(valid + c), m8);  // -1 = 255.
+  }
+  FinishRowDepth(du, dv, u2, v2, range2, ok, has_ray, depth2, c, w, h, rel, abs_m, flow, valid);
+}
+#else
+bool CpuHasAvx2() { return false; }
+void FinishRowDepthAvx2(const float*, const float*, const float*, const float*, const float*, const float*,
+                        const std::uint8_t*, const float*, int, int, float, float, float*, std::uint8_t*) {
+  throw std::logic_error("true flow: AVX2 path on a CPU without it");
+}
+#endif
+
+struct DepthVisibility;
+
 /// Equirect and cylinder (the panoramas): the projection into camera 2 in float,
 /// as angle differences from frame 1's ray, so the flow carries rounding of the
 /// motion (~1e-7 relative) rather than of the absolute angle: du from the change
@@ -194,24 +334,31 @@ void PanoramaFlowCore(const RayTable& rays, const cv::Mat& depth1_m, const Motio
       const std::size_t row = static_cast<std::size_t>(r) * w;
       const float centre_v = static_cast<float>(r) + 0.5f;
       const float *rx = rays.ray_x() + row, *ry = rays.ray_y() + row, *rz = rays.ray_z() + row;
-      if (equirect) ProjectRow<true>(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
-      else ProjectRow<false>(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
+      if (equirect) ProjectRowEquirect(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
+      else ProjectRowCylinder(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
       cv::Vec2f* flow = out.flow_px_per_frame.ptr<cv::Vec2f>(r);
       std::uint8_t* valid = out.valid.ptr<std::uint8_t>(r);
-      for (int c = 0; c < w; ++c) {
-        const int i = r * w + c;
-        const bool shown = ok[c] != 0.0f && rays.has_ray(i) && visible(i, d1[c], u2[c], v2[c], range2[c]);
-        flow[c] = shown ? cv::Vec2f(du[c], dv[c]) : cv::Vec2f(0.0f, 0.0f);
-        valid[c] = shown ? 255 : 0;
+      if constexpr (std::is_same_v<Visible, DepthVisibility>) {
+        const std::uint8_t* has = rays.has_ray_data() + row;
+        const float* depth2 = visible.depth2_m.template ptr<float>();
+        float* flow_f = reinterpret_cast<float*>(flow);
+        if (visible.simd && CpuHasAvx2()) {
+          FinishRowDepthAvx2(du, dv, u2, v2, range2, ok, has, depth2, w, h, visible.rel, visible.abs_m, flow_f,
+                             valid);
+        } else {
+          FinishRowDepth(du, dv, u2, v2, range2, ok, has, depth2, 0, w, h, visible.rel, visible.abs_m, flow_f,
+                         valid);
+        }
+      } else {
+        for (int c = 0; c < w; ++c) {
+          const int i = r * w + c;
+          const bool shown = ok[c] != 0.0f && rays.has_ray(i) && visible(i, d1[c], u2[c], v2[c], range2[c]);
+          flow[c] = shown ? cv::Vec2f(du[c], dv[c]) : cv::Vec2f(0.0f, 0.0f);
+          valid[c] = shown ? 255 : 0;
+        }
       }
     }
   });
-}
-
-/// floor for |x| < 2^31 without a libm call.
-inline int FloorToInt(float x) {
-  const int i = static_cast<int>(x);
-  return x < static_cast<float>(i) ? i - 1 : i;
 }
 
 bool IsPanorama(const RayTable& rays) {
@@ -226,6 +373,7 @@ struct DepthVisibility {
   int w, h;
   bool wraps;
   float rel, abs_m;
+  bool simd;
   bool operator()(float u2, float v2, float range2) const {
     // At a border the pair is shifted inwards (not clamped onto one row or
     // column) so that their spread sees the gradient.
@@ -284,13 +432,10 @@ void ComputeTrueFlow(const RayTable& rays, const cv::Mat& depth1_m, const Eigen:
   const Motion motion(rays, X_WB1, X_WB2);
   const DepthVisibility visible{depth2_m, rays.width(), rays.height(), rays.model().wraps_horizontally(),
                                 static_cast<float>(options.occlusion_rel),
-                                static_cast<float>(options.occlusion_abs_m)};
+                                static_cast<float>(options.occlusion_abs_m), options.simd};
   if (IsPanorama(rays)) {
-    PanoramaFlowCore(rays, depth1_m, motion,
-                     [&](int, float, float u2, float v2, float range2) {
-                       return visible(u2, v2, range2);
-                     },
-                     out);
+    // DepthVisibility itself: PanoramaFlowCore runs its vectorised row form.
+    PanoramaFlowCore(rays, depth1_m, motion, visible, out);
     return;
   }
   FlowCore(rays, depth1_m, motion,

@@ -28,6 +28,9 @@ struct TrueFlowOptions {
   /// a pixel of an occluding edge count as visible.
   double occlusion_rel = 0.01;
   double occlusion_abs_m = 0.005;
+  /// Panoramas: run the occlusion pass with AVX2 where the CPU has it (the
+  /// same bits as the portable pass, tested); false forces the portable one.
+  bool simd = true;
 };
 
 /// Forward flow from frame 1 (body pose X_WB1, range image depth1_m of the

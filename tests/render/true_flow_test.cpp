@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -181,6 +182,34 @@ TEST(TrueFlow, OcclusionInFrameTwoIsInvalidByBothTests) {
   cv::Mat differ;
   cv::compare(by_depth.valid, by_ray.valid, differ, cv::CMP_NE);
   EXPECT_LT(cv::countNonZero(differ), 0.005 * differ.total());
+}
+
+// The panoramic occlusion pass has an AVX2 form (8 columns at a time, the
+// tail by the portable loop): the same operations, so the same bits, here with
+// occluded, visible, sky and seam-crossing pixels, at widths that are and are
+// not multiples of 8. On a CPU without AVX2 both take the portable path.
+TEST(TrueFlow, SimdOcclusionPassMatchesPortable) {
+  std::vector<Mesh> meshes = {Quad({5, 5, 0}, {5, -5, 0}, {5, -5, 3}, {5, 5, 3}, 0),
+                              Quad({2, 0.3f, 0}, {2, -0.3f, 0}, {2, -0.3f, 3}, {2, 0.3f, 3}, 0),
+                              Quad({-3, -5, 0}, {-3, 5, 0}, {-3, 5, 3}, {-3, -5, 3}, 0)};
+  const Scene scene(meshes, Flat());
+  for (const std::string spec : {"equirect:512x256", "equirect:250x125", "cylinder:100x40:60"}) {
+    const Renderer renderer(scene, vision::CameraRig{vision::CameraModel::Parse(spec)});
+    const Eigen::Isometry3d X1 = BodyPose({0, 0, 1.5}, 0.1), X2 = BodyPose({0.05, 0.5, 1.55}, 0.2);
+    const cv::Mat d1 = renderer.RenderDepth(X1), d2 = renderer.RenderDepth(X2);
+    TrueFlowOptions portable;
+    portable.simd = false;
+    const vision::PixelFlow a = ComputeTrueFlow(renderer.rays(), d1, X1, X2, d2);
+    const vision::PixelFlow b = ComputeTrueFlow(renderer.rays(), d1, X1, X2, d2, portable);
+    EXPECT_EQ(std::memcmp(a.flow_px_per_frame.data, b.flow_px_per_frame.data, a.flow_px_per_frame.total() * 8), 0)
+        << spec;
+    EXPECT_EQ(cv::norm(a.valid, b.valid, cv::NORM_INF), 0.0) << spec;
+    // Both kinds of invalid pixel occur: sky and hits occluded in frame 2.
+    cv::Mat hit_invalid;
+    cv::bitwise_and(d1 < std::numeric_limits<float>::infinity(), a.valid == 0, hit_invalid);
+    EXPECT_GT(cv::countNonZero(hit_invalid), 0) << spec;
+    EXPECT_GT(cv::countNonZero(a.valid), 0) << spec;
+  }
 }
 
 TEST(TrueFlow, PanoramaYawGivesUniformWrappedFlow) {
