@@ -2,7 +2,7 @@
 # Reproduces the flight table of docs/paper-3d.md Section 9b (60 s, seed 11, canyon and
 # terrain, ideal and rendered sensors, with and without 11.6 % flow noise) and prints
 # each run's bands. Usage: docs/scripts/paper3d_flights.sh [BUILD_DIR] [OUT]
-#   (defaults: build, runs/paper3d-flights; 26 runs, about 8 min on 2 cores)
+#   (defaults: build, runs/paper3d-flights; 31 runs, about 10 min on 2 cores)
 #   summarise only: docs/scripts/paper3d_flights.sh --summary OUT
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -52,6 +52,12 @@ for world in canyon terrain; do
   done
 done
 run canyon-rendered-wall-only-bands-90 --world canyon --sensor rendered --laws wall --wall-band 90deg
+# Section 9b: the windowed coupled flight over seeds, flow, image and gyro noise.
+for seed in 1 2 3 4 5; do
+  nice "$exe" sim --controller 3d --world canyon --sensor rendered --duration 60s --seed "$seed" \
+    --flow-noise-rel 0.116 --image-noise 2 --gyro-noise 0.005 --no-progress \
+    --out "$out/canyon-rendered-noise-seed$seed" > /dev/null
+done
 summary "$out"
 # The two time-series figures of Section 9b (full vs windowed bands).
 build=${1:-build}

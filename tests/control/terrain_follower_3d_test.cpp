@@ -219,5 +219,40 @@ TEST(TerrainFollower, InPlaneRateInTheCanyonCornerIsTheOcclusionDeficit) {
   }
 }
 
+TEST(WallTerrainFollower, WindowedBandsSettleTheWallAndGroundCycle) {
+  // Wall y = 2, ground z = 0, desired 1 m from both, from 1 m off each (docs/paper-3d.md
+  // Section 7: with full bands a cycle, wall [0.60, 1.39] m, ground [0.68, 1.55] m). With
+  // the sim's windows, 45 deg (B) and 30 deg (P), the shared rays leave each law and the
+  // flight is to settle: both clearances steady within kSteady_m over 20-30 s. The full-band
+  // flight is flown too, so the test fails if the windows do not change the outcome.
+  constexpr double kSteady_m = 0.02, kCycle_m = 0.3;
+  AnalyticScene3D scene = FlatGround();
+  scene.planes.push_back({Eigen::Vector3d(0, 1, 0), 2.0});
+  auto spans = [&](double wall_band, double ground_band) {
+    FlightOptions3D o;
+    o.duration_s = 30.0;
+    o.steer_yaw = o.steer_pitch = true;
+    o.wall.steering_gain_per_s = o.terrain.plane.steering_gain_per_s = 0.5;
+    o.wall.band_half_width_rad = wall_band;
+    o.terrain.plane.band_half_width_rad = ground_band;
+    const FlightLog3D log = FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d(0, 1, 1.0), 0.0, 0.0}, o);
+    EXPECT_FALSE(log.collided);
+    double wlo = 1e9, whi = -1e9, glo = 1e9, ghi = -1e9;
+    for (const auto& f : log.samples) {
+      if (f.t_s < 20) continue;
+      const double wall = 2.0 - f.state.p_W.y(), ground = f.state.p_W.z();
+      wlo = std::min(wlo, wall), whi = std::max(whi, wall), glo = std::min(glo, ground), ghi = std::max(ghi, ground);
+    }
+    std::printf("bands %.2f/%.2f rad: wall [%.3f, %.3f] m, ground [%.3f, %.3f] m over 20-30 s\n",
+                wall_band, ground_band, wlo, whi, glo, ghi);
+    return std::pair{whi - wlo, ghi - glo};
+  };
+  const auto [w_full, g_full] = spans(kPi / 2, kPi / 2);
+  const auto [w_win, g_win] = spans(kPi / 4, kPi / 6);
+  EXPECT_GT(std::max(w_full, g_full), kCycle_m);
+  EXPECT_LT(w_win, kSteady_m);
+  EXPECT_LT(g_win, kSteady_m);
+}
+
 }  // namespace
 }  // namespace wallflow::control
