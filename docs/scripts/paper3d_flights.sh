@@ -2,7 +2,7 @@
 # Reproduces the flight table of docs/paper-3d.md Section 9b (60 s, seed 11, canyon and
 # terrain, ideal and rendered sensors, with and without 11.6 % flow noise) and prints
 # each run's bands. Usage: docs/scripts/paper3d_flights.sh [BUILD_DIR] [OUT]
-#   (defaults: build, runs/paper3d-flights; 31 runs, about 10 min on 2 cores)
+#   (defaults: build, runs/paper3d-flights; 34 runs, about 13 min on 2 cores)
 #   summarise only: docs/scripts/paper3d_flights.sh --summary OUT
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -58,6 +58,9 @@ for seed in 1 2 3 4 5; do
     --flow-noise-rel 0.116 --image-noise 2 --gyro-noise 0.005 --no-progress \
     --out "$out/canyon-rendered-noise-seed$seed" > /dev/null
 done
+run canyon-rendered-noise-170s --world canyon --sensor rendered --flow-noise-rel 0.116 --duration 170s
+run canyon-rendered-start2 --world canyon --sensor rendered --start -90,1,1.5,0.2
+run canyon-rendered-start3 --world canyon --sensor rendered --start -90,-1.5,0.7,-0.3
 summary "$out"
 # The two time-series figures of Section 9b (full vs windowed bands).
 build=${1:-build}
