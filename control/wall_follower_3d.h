@@ -143,9 +143,10 @@ enum class PsiReference { kFixed, kFitted };
 ///   along a ray pair by different rays, their band integrals add (a virtual plane with
 ///   normal n_w / d_w + n_g / h), and mu_xy is the in-plane plane's v / d alone: the
 ///   wall's in B, the ground's in P. Rays that see both (the wall hides the floor
-///   beyond it) give max instead of the sum: in the canyon's corner at 1 m from wall
-///   and floor the ideal in-plane rate in P is 0.69/s, not 1.0/s, a deficit derived by
-///   quadrature in docs/paper-3d.md Section 7 (test
+///   beyond it) give max instead of the sum: 1 m from an infinite wall and the floor
+///   (the canyon's start) the ideal in-plane rate in P is 0.67/s on the full band, not
+///   1.0/s (0.81/s with a 30 deg window; 0.69/s in the built-in canyon), the deficit
+///   computed by quadrature in docs/paper-3d.md Section 7b (test
 ///   TerrainFollower.InPlaneRateInTheCanyonCornerIsTheOcclusionDeficit).
 /// kTotal: mu = 1.5 mu3, the paper's normalisation (v / d for one plane, any psi).
 enum class DistanceMeasure { kInPlane, kTotal };
