@@ -3,10 +3,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#if defined(__x86_64__) || defined(__i386__)
-#include <immintrin.h>
-#endif
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -15,6 +11,8 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+
+#include "render/simd.h"
 
 namespace wallflow::render {
 namespace {
@@ -418,19 +416,9 @@ void ShadePacket(const ShadingRecord* records, const MipTexture* const* grey_tex
 // ShadePacket and the bits agree; tested). Lanes of a packet nearly always
 // share one or two records (one wall's triangle, or the sky), so records are
 // broadcast per distinct index and blended, not gathered field by field.
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-#define WALLFLOW_AVX2 __attribute__((target("avx2")))
-
-bool CpuHasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
-
-WALLFLOW_AVX2 inline __m256i FloorToInt8(__m256 x) {
-  const __m256i i = _mm256_cvttps_epi32(x);
-  // x < i: subtract 1 (the mask is all ones, i.e. -1).
-  return _mm256_add_epi32(i, _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_cvtepi32_ps(i), _CMP_LT_OQ)));
-}
+#if WALLFLOW_HAVE_AVX2_KERNELS
+using simd::CpuHasAvx2;
+using simd::FloorToInt8;
 
 /// texture.cpp's WrapPair for 8 lanes: texel indices i0, i1 in [0, n) and weight.
 WALLFLOW_AVX2 inline void WrapPair8(__m256 coord, __m256i n, __m256i* i0, __m256i* i1, __m256* a) {
@@ -613,7 +601,7 @@ WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const PaddedGre
   }
 }
 #else
-bool CpuHasAvx2() { return false; }
+using simd::CpuHasAvx2;
 void ShadePacketAvx2(const ShadingRecord*, const PaddedGrey*, const unsigned*, const HitPacket16&,
                      const RayPacket16&, const float*, float, std::uint8_t, PacketBytes&) {
   throw std::logic_error("render: AVX2 shading on a CPU without it");

@@ -3,10 +3,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -15,6 +11,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "render/simd.h"
 #include "vision/motion_field.h"
 
 namespace wallflow::render {
@@ -173,20 +170,13 @@ template <bool kEquirect>
 #define WALLFLOW_CLONES
 #endif
 
-WALLFLOW_CLONES void ProjectRowEquirect(const PanoramaParams& q, const float* __restrict rx,
+WALLFLOW_CLONES void ProjectPanoramaRow(bool equirect, const PanoramaParams& q, const float* __restrict rx,
                                         const float* __restrict ry, const float* __restrict rz,
                                         const float* __restrict depth1, int w, float centre_v,
                                         float* __restrict du, float* __restrict dv, float* __restrict u2,
                                         float* __restrict v2, float* __restrict range2, float* __restrict ok) {
-  ProjectRow<true>(q, rx, ry, rz, depth1, w, centre_v, du, dv, u2, v2, range2, ok);
-}
-
-WALLFLOW_CLONES void ProjectRowCylinder(const PanoramaParams& q, const float* __restrict rx,
-                                        const float* __restrict ry, const float* __restrict rz,
-                                        const float* __restrict depth1, int w, float centre_v,
-                                        float* __restrict du, float* __restrict dv, float* __restrict u2,
-                                        float* __restrict v2, float* __restrict range2, float* __restrict ok) {
-  ProjectRow<false>(q, rx, ry, rz, depth1, w, centre_v, du, dv, u2, v2, range2, ok);
+  if (equirect) ProjectRow<true>(q, rx, ry, rz, depth1, w, centre_v, du, dv, u2, v2, range2, ok);
+  else ProjectRow<false>(q, rx, ry, rz, depth1, w, centre_v, du, dv, u2, v2, range2, ok);
 }
 
 /// floor for |x| < 2^31 without a libm call.
@@ -225,17 +215,9 @@ void FinishRowDepth(const float* du, const float* dv, const float* u2, const flo
   }
 }
 
-#if defined(__GNUC__) && defined(__x86_64__)
-#define WALLFLOW_AVX2 __attribute__((target("avx2")))
-bool CpuHasAvx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
-
-WALLFLOW_AVX2 inline __m256i FloorToInt8(__m256 x) {
-  const __m256i i = _mm256_cvttps_epi32(x);
-  return _mm256_add_epi32(i, _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_cvtepi32_ps(i), _CMP_LT_OQ)));
-}
+#if WALLFLOW_HAVE_AVX2_KERNELS
+using simd::CpuHasAvx2;
+using simd::FloorToInt8;
 
 /// FinishRowDepth with AVX2, 8 columns at a time (gathers for the four depth
 /// pixels), the tail by FinishRowDepth. The same operations: the same bits.
@@ -290,7 +272,7 @@ WALLFLOW_AVX2 void FinishRowDepthAvx2(const float* du, const float* dv, const fl
   FinishRowDepth(du, dv, u2, v2, range2, ok, has_ray, depth2, c, w, h, rel, abs_m, flow, valid);
 }
 #else
-bool CpuHasAvx2() { return false; }
+using simd::CpuHasAvx2;
 void FinishRowDepthAvx2(const float*, const float*, const float*, const float*, const float*, const float*,
                         const std::uint8_t*, const float*, int, int, float, float, float*, std::uint8_t*) {
   throw std::logic_error("true flow: AVX2 path on a CPU without it");
@@ -334,8 +316,7 @@ void PanoramaFlowCore(const RayTable& rays, const cv::Mat& depth1_m, const Motio
       const std::size_t row = static_cast<std::size_t>(r) * w;
       const float centre_v = static_cast<float>(r) + 0.5f;
       const float *rx = rays.ray_x() + row, *ry = rays.ray_y() + row, *rz = rays.ray_z() + row;
-      if (equirect) ProjectRowEquirect(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
-      else ProjectRowCylinder(q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
+      ProjectPanoramaRow(equirect, q, rx, ry, rz, d1, w, centre_v, du, dv, u2, v2, range2, ok);
       cv::Vec2f* flow = out.flow_px_per_frame.ptr<cv::Vec2f>(r);
       std::uint8_t* valid = out.valid.ptr<std::uint8_t>(r);
       if constexpr (std::is_same_v<Visible, DepthVisibility>) {

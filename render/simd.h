@@ -1,0 +1,38 @@
+#pragma once
+/// \file
+/// render/'s internal AVX2 helpers (not a public header): the runtime CPU test
+/// and the function attribute that compiles one function for AVX2. Kernels
+/// marked WALLFLOW_AVX2 are called only when CpuHasAvx2(); AVX2 alone does not
+/// enable FMA, so their products and sums round exactly as the portable code's
+/// (the kernels' tests compare bits).
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define WALLFLOW_HAVE_AVX2_KERNELS 1
+#define WALLFLOW_AVX2 __attribute__((target("avx2")))
+#else
+#define WALLFLOW_HAVE_AVX2_KERNELS 0
+#endif
+
+namespace wallflow::render::simd {
+
+/// True if this CPU runs AVX2 (asked once).
+inline bool CpuHasAvx2() {
+#if WALLFLOW_HAVE_AVX2_KERNELS
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+#else
+  return false;
+#endif
+}
+
+#if WALLFLOW_HAVE_AVX2_KERNELS
+/// floor to int32 per lane, |x| < 2^31, as the scalar FloorToInt helpers:
+/// truncate, then subtract 1 where x < the truncation (the mask is -1).
+WALLFLOW_AVX2 inline __m256i FloorToInt8(__m256 x) {
+  const __m256i i = _mm256_cvttps_epi32(x);
+  return _mm256_add_epi32(i, _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_cvtepi32_ps(i), _CMP_LT_OQ)));
+}
+#endif
+
+}  // namespace wallflow::render::simd
