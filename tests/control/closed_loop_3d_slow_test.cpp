@@ -11,6 +11,7 @@
 
 #include "control/single_plane.h"
 #include "control/terrain_follower.h"
+#include "tests/control/wall_ground_spans.h"
 
 namespace wallflow::control {
 namespace {
@@ -139,12 +140,8 @@ TEST(WallTerrainFollowerSweep, FollowsAWallAndTheGroundBelowItAtOnce) {
   o.terrain.plane.steering_gain_per_s = 0.5;
   const FlightLog3D log = FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d(0, 0, 1.0), 0.0, 0.0}, o);
   ASSERT_FALSE(log.collided);
-  double wlo = 1e9, whi = -1e9, glo = 1e9, ghi = -1e9;
-  for (const auto& f : log.samples) {
-    if (f.t_s < 30) continue;
-    const double wall = 2.0 - f.state.p_W.y(), ground = f.state.p_W.z();
-    wlo = std::min(wlo, wall), whi = std::max(whi, wall), glo = std::min(glo, ground), ghi = std::max(ghi, ground);
-  }
+  const WallGroundSpans sp = SpansFrom(log, 30.0, 2.0);
+  const double wlo = sp.wall_lo, whi = sp.wall_hi, glo = sp.ground_lo, ghi = sp.ground_hi;
   EXPECT_LT(whi - wlo, 0.02);
   EXPECT_LT(ghi - glo, 0.02);
   EXPECT_NEAR(0.5 * (wlo + whi), 2.0, 0.8);

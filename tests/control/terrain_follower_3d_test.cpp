@@ -11,6 +11,7 @@
 #include <cstdio>
 
 #include "control/single_plane.h"
+#include "tests/control/wall_ground_spans.h"
 
 namespace wallflow::control {
 namespace {
@@ -237,15 +238,10 @@ TEST(WallTerrainFollower, WindowedBandsSettleTheWallAndGroundCycle) {
     o.terrain.plane.band_half_width_rad = ground_band;
     const FlightLog3D log = FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d(0, 1, 1.0), 0.0, 0.0}, o);
     EXPECT_FALSE(log.collided);
-    double wlo = 1e9, whi = -1e9, glo = 1e9, ghi = -1e9;
-    for (const auto& f : log.samples) {
-      if (f.t_s < 20) continue;
-      const double wall = 2.0 - f.state.p_W.y(), ground = f.state.p_W.z();
-      wlo = std::min(wlo, wall), whi = std::max(whi, wall), glo = std::min(glo, ground), ghi = std::max(ghi, ground);
-    }
+    const WallGroundSpans sp = SpansFrom(log, 20.0, 2.0);
     std::printf("bands %.2f/%.2f rad: wall [%.3f, %.3f] m, ground [%.3f, %.3f] m over 20-30 s\n",
-                wall_band, ground_band, wlo, whi, glo, ghi);
-    return std::pair{whi - wlo, ghi - glo};
+                wall_band, ground_band, sp.wall_lo, sp.wall_hi, sp.ground_lo, sp.ground_hi);
+    return std::pair{sp.wall_hi - sp.wall_lo, sp.ground_hi - sp.ground_lo};
   };
   const auto [w_full, g_full] = spans(kPi / 2, kPi / 2);
   const auto [w_win, g_win] = spans(kPi / 4, kPi / 6);
