@@ -448,13 +448,14 @@ WALLFLOW_AVX2 inline void GatherPairs(const float* texels, __m256i at, __m256* f
   // Eight 64-bit loads: cheaper than AVX2's gathers on the AMD cores measured.
   alignas(32) int i[8];
   _mm256_store_si256(reinterpret_cast<__m256i*>(i), at);
-  const auto pair = [texels](int k) { return reinterpret_cast<const double*>(texels + k); };
-  const __m128d q0 = _mm_loadh_pd(_mm_load_sd(pair(i[0])), pair(i[1]));
-  const __m128d q1 = _mm_loadh_pd(_mm_load_sd(pair(i[2])), pair(i[3]));
-  const __m128d q2 = _mm_loadh_pd(_mm_load_sd(pair(i[4])), pair(i[5]));
-  const __m128d q3 = _mm_loadh_pd(_mm_load_sd(pair(i[6])), pair(i[7]));
-  const __m256 a = _mm256_castpd_ps(_mm256_set_m128d(q1, q0));
-  const __m256 b = _mm256_castpd_ps(_mm256_set_m128d(q3, q2));
+  // _mm_loadl_epi64 is an unaligned 64-bit load (texel pairs sit at any float).
+  const auto pair = [texels](int k) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(texels + k)); };
+  const __m128i q0 = _mm_unpacklo_epi64(pair(i[0]), pair(i[1]));
+  const __m128i q1 = _mm_unpacklo_epi64(pair(i[2]), pair(i[3]));
+  const __m128i q2 = _mm_unpacklo_epi64(pair(i[4]), pair(i[5]));
+  const __m128i q3 = _mm_unpacklo_epi64(pair(i[6]), pair(i[7]));
+  const __m256 a = _mm256_castsi256_ps(_mm256_set_m128i(q1, q0));
+  const __m256 b = _mm256_castsi256_ps(_mm256_set_m128i(q3, q2));
   // a = lanes 0-3 as (x, y) pairs, b = lanes 4-7; shuffle gives lanes
   // (0 1 4 5 | 2 3 6 7), the 64-bit permute puts them in order.
   *first = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(a, b, 0x88)), 0xD8));
