@@ -17,6 +17,6 @@ for threads in 1 2; do
   done
 done
 # wallflow in the same session: CPU time is the whole process's (both threads).
-"$build/bin/render_bench" --benchmark_filter='^BM_(RawEmbree|Render|RenderInto|FrameAndFlow|FrameAndFlowInto)/width:512/' \
+"$build/bin/render_bench" --benchmark_filter='^BM_(RawEmbree|Depth|Render|RenderInto|FrameAndFlow|FrameAndFlowInto)/width:512/' \
   --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 rm -rf "$out"
