@@ -22,7 +22,8 @@ struct SimArgs {
                       max_yaw_rate = "0", camera = "cylinder:360x48:60",
                       flow = "dis-fast", flow_threads = "1", image_noise = "0",
                       gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on",
-                      antipode = "auto", hold_coverage = "0", mu_drop = "limit";
+                      antipode = "auto", hold_coverage = "0", mu_drop = "auto",
+                      far_fit = "auto", no_data = "straight", side_hold_coverage = "auto";
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -89,12 +90,18 @@ void Run(const SimArgs& a) {
 
   c.antipode = a.antipode;
   c.hold_coverage = loop::ParseFinite(a.hold_coverage, "--hold-coverage");
-  if (a.mu_drop != "limit" && a.mu_drop != "free" && a.mu_drop != "limit-lambda") {
-    throw std::invalid_argument("--mu-drop: expected limit, limit-lambda or free, got '" +
+  if (a.mu_drop != "auto" && a.mu_drop != "limit" && a.mu_drop != "free" &&
+      a.mu_drop != "limit-lambda") {
+    throw std::invalid_argument("--mu-drop: expected auto, limit, limit-lambda or free, got '" +
                                 a.mu_drop + "'");
   }
   c.limit_mu_drop = a.mu_drop != "free";
-  c.lambda_on_regulated_mu = a.mu_drop == "limit-lambda";
+  if (a.mu_drop != "auto") c.lambda_on_regulated_mu = a.mu_drop == "limit-lambda";
+  if (a.far_fit != "auto") c.far_fit_ratio = loop::ParseFinite(a.far_fit, "--far-fit");
+  c.no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
+  if (a.side_hold_coverage != "auto") {
+    c.side_hold_coverage = loop::ParseFinite(a.side_hold_coverage, "--side-hold-coverage");
+  }
 
   loop::SimRunOptions o;
   o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
@@ -201,7 +208,21 @@ void AddSimCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--mu-drop", a->mu_drop,
                   "With --missing-flow on: limit (distance regulation on mu bounded by d' <= d + v dt), "
-                  "limit-lambda (lambda normalised by it too, experimental) or free")
+                  "limit-lambda (lambda normalised by it too), free, or auto (rendered: "
+                  "limit-lambda, ideal: limit)")
+      ->capture_default_str();
+  sub->add_option("--far-fit", a->far_fit,
+                  "With --missing-flow on: a fit whose mu is below this times the kinematic floor "
+                  "is of a farther wall: keep the believed side and belief (0: off; auto: 0.7 "
+                  "rendered, 0 ideal)")
+      ->capture_default_str();
+  sub->add_option("--no-data", a->no_data,
+                  "With --missing-flow on and no usable sample: straight (q = 0), fit (q from "
+                  "the single-wall fit of the valid samples) or belief (steer on the believed wall)")
+      ->capture_default_str();
+  sub->add_option("--side-hold-coverage", a->side_hold_coverage,
+                  "With --missing-flow on: below this fit coverage the left/right switch keeps "
+                  "the believed side (0: off; auto: 0.3 rendered, 0 ideal)")
       ->capture_default_str();
   sub->add_flag("--video", a->video,
                 "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "control/frames.h"
 #include "control/single_wall.h"
@@ -341,6 +342,13 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
         "wall follower parameter min_fit_coverage must be in [0, 1], got " +
         Num(params.min_fit_coverage));
   }
+  for (const auto& [value, name] : {std::pair{params.far_fit_ratio, "far_fit_ratio"},
+                                    std::pair{params.side_hold_coverage, "side_hold_coverage"}}) {
+    if (!(value >= 0.0 && value <= 1.0)) {
+      throw std::invalid_argument(std::string("wall follower parameter ") + name +
+                                  " must be in [0, 1], got " + Num(value));
+    }
+  }
   if (!std::isfinite(params.min_mu_per_s) || params.min_mu_per_s < 0.0) {
     throw std::invalid_argument(
         "wall follower parameter min_mu_per_s must be finite and >= 0, got " +
@@ -350,17 +358,89 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
 
 WallBelief2D WallFollower2D::NextBelief(const Command2D& command,
                                         const WallBelief2D& previous) const {
-  if (command.held || !command.flow_available || !command.fit.ok ||
+  if (command.held || command.far_fit || !command.flow_available || !command.fit.ok ||
       !(command.fit.mu_per_s > params_.min_mu_per_s) ||
       command.fit.coverage < params_.min_fit_coverage) {
     return previous;
   }
-  return WallBelief2D{true, command.fit.theta_rad, command.fit.mu_per_s};
+  WallBelief2D next{true, command.fit.theta_rad, command.fit.mu_per_s};
+  next.side = command.side;
+  return next;
+}
+
+void WallFollower2D::Steer(const BearingGrid& grid, const ExtendedFlow& ext, WallSide side,
+                           DerivativeForm form, const WallBelief2D* belief,
+                           Command2D* cmd) const {
+  if (params_.mu_estimator == MuEstimator::kModelFit) {
+    const SingleWallFit used = cmd->held ? FitSingleWall(grid, ext) : cmd->fit;
+    cmd->mu_per_s = used.ok ? used.mu_per_s : 0.0;
+  } else {
+    cmd->mu_per_s = EstimateMu(grid, ext, params_.mu_estimator);
+  }
+
+  // Reference headings (Section 4): theta_r = atan(k (mu_r - mu)) with the wall on the
+  // left; its mirror image pi - theta_r with the wall on the right (reflecting the
+  // body y axis maps heading theta to pi - theta, see docs/control-2d.md).
+  cmd->mu_regulation_per_s = cmd->mu_per_s;
+  if (params_.limit_mu_drop && belief) {
+    cmd->mu_regulation_per_s = std::max(cmd->mu_per_s, belief->mu_floor_per_s);
+  }
+  const double base =
+      params_.distance_control
+          ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - cmd->mu_regulation_per_s))
+          : 0.0;
+  const double theta_left = WrapTwoPi(base);
+  const double theta_right = WrapTwoPi(kPi - base);
+  cmd->side = side == WallSide::kRight ? WallSide::kRight : WallSide::kLeft;
+  cmd->theta_ref_rad = cmd->side == WallSide::kRight ? theta_right : theta_left;
+  cmd->flow_available = false;
+  cmd->q = cmd->cost = cmd->yaw_rate_rad_per_s = 0.0;
+
+  if (!std::isfinite(cmd->mu_per_s) || cmd->mu_per_s <= params_.min_mu_per_s) return;
+
+  const double lambda_scale =
+      params_.lambda_on_regulated_mu ? cmd->mu_regulation_per_s : cmd->mu_per_s;
+  std::vector<double> lambda(grid.size(), 0.0);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (ext.valid[i]) lambda[i] = ext.kappa[i] / lambda_scale;
+  }
+  auto eval = [&](double theta_ref) {
+    return EvaluateReference(grid, lambda, ext.valid, theta_ref, form,
+                             params_.tan_regularization);
+  };
+
+  CostAndCommand chosen;
+  if (side == WallSide::kAuto) {
+    const CostAndCommand left = eval(theta_left);
+    const CostAndCommand right = eval(theta_right);
+    cmd->cost_left = left.cost;
+    cmd->cost_right = right.cost;
+    // Ties go to the left (theta_r = 0), as in the paper.
+    if (right.cost < left.cost) {
+      chosen = right;
+      cmd->side = WallSide::kRight;
+      cmd->theta_ref_rad = theta_right;
+    } else {
+      chosen = left;
+      cmd->side = WallSide::kLeft;
+      cmd->theta_ref_rad = theta_left;
+    }
+  } else {
+    chosen = eval(cmd->theta_ref_rad);
+    (cmd->side == WallSide::kLeft ? cmd->cost_left : cmd->cost_right) = chosen.cost;
+  }
+  if (chosen.usable == 0) return;
+
+  cmd->flow_available = true;
+  cmd->q = chosen.q;
+  cmd->cost = chosen.cost;
+  const double limit = params_.max_yaw_rate_rad_per_s;
+  cmd->yaw_rate_rad_per_s = std::clamp(params_.steering_gain * chosen.q, -limit, limit);
 }
 
 Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* belief) const {
   const BearingGrid& grid = flow.grid;
-  ExtendedFlow ext = Kappa(flow, params_.antipode_policy, belief);
+  const ExtendedFlow ext = Kappa(flow, params_.antipode_policy, belief);
   const std::vector<std::uint8_t> delta = UsableSet(grid, ext.valid);
 
   Command2D cmd;
@@ -368,76 +448,38 @@ Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* bel
   for (auto d : delta) n_delta += d;
   cmd.usable_fraction = static_cast<double>(n_delta) / static_cast<double>(grid.size());
   cmd.fit = FitSingleWall(grid, ext);
-  if (params_.min_fit_coverage > 0.0 && belief && belief->valid &&
-      cmd.fit.coverage < params_.min_fit_coverage) {
-    // Too little data: the believed wall's flow on the full circle stands in.
-    ext = Kappa(SingleWallCircleFlow(grid, belief->theta_rad, belief->mu_per_s),
-                AntipodePolicy::kRequireBoth);
-    cmd.held = true;
-  }
-  if (params_.mu_estimator == MuEstimator::kModelFit) {
-    const SingleWallFit used = cmd.held ? FitSingleWall(grid, ext) : cmd.fit;
-    cmd.mu_per_s = used.ok ? used.mu_per_s : 0.0;
-  } else {
-    cmd.mu_per_s = EstimateMu(grid, ext, params_.mu_estimator);
-  }
-
-  // Reference headings (Section 4): theta_r = atan(k (mu_r - mu)) with the wall on the
-  // left; its mirror image pi - theta_r with the wall on the right (reflecting the
-  // body y axis maps heading theta to pi - theta, see docs/control-2d.md).
-  cmd.mu_regulation_per_s = cmd.mu_per_s;
-  if (params_.limit_mu_drop && belief) {
-    cmd.mu_regulation_per_s = std::max(cmd.mu_per_s, belief->mu_floor_per_s);
-  }
-  const double base =
-      params_.distance_control
-          ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - cmd.mu_regulation_per_s))
-          : 0.0;
-  const double theta_left = WrapTwoPi(base);
-  const double theta_right = WrapTwoPi(kPi - base);
-  cmd.side = params_.side == WallSide::kRight ? WallSide::kRight : WallSide::kLeft;
-  cmd.theta_ref_rad = cmd.side == WallSide::kRight ? theta_right : theta_left;
-
-  if (!std::isfinite(cmd.mu_per_s) || cmd.mu_per_s <= params_.min_mu_per_s) return cmd;
-
-  const double lambda_scale =
-      params_.lambda_on_regulated_mu ? cmd.mu_regulation_per_s : cmd.mu_per_s;
-  std::vector<double> lambda(grid.size(), 0.0);
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    if (ext.valid[i]) lambda[i] = ext.kappa[i] / lambda_scale;
-  }
-  auto eval = [&](double theta_ref) {
-    return EvaluateReference(grid, lambda, ext.valid, theta_ref, params_.derivative_form,
-                             params_.tan_regularization);
-  };
-
-  CostAndCommand chosen;
-  if (params_.side == WallSide::kAuto) {
-    const CostAndCommand left = eval(theta_left);
-    const CostAndCommand right = eval(theta_right);
-    cmd.cost_left = left.cost;
-    cmd.cost_right = right.cost;
-    // Ties go to the left (theta_r = 0), as in the paper.
-    if (right.cost < left.cost) {
-      chosen = right;
-      cmd.side = WallSide::kRight;
-      cmd.theta_ref_rad = theta_right;
-    } else {
-      chosen = left;
-      cmd.side = WallSide::kLeft;
-      cmd.theta_ref_rad = theta_left;
+  const bool believed = belief && belief->valid;
+  // The far-wall test: the nearest surface is at most v / floor away, so a fit at
+  // v / mu_fit > v / (ratio floor) is of a farther wall; the nearest is unmeasured.
+  cmd.far_fit = params_.far_fit_ratio > 0.0 && believed && cmd.fit.ok &&
+                cmd.fit.mu_per_s < params_.far_fit_ratio * belief->mu_floor_per_s;
+  // The side the measured flow may not switch away from (a side was believed and the
+  // fit is too thin or of another wall): the belief's.
+  const bool keep_side = params_.side == WallSide::kAuto && believed &&
+                         belief->side != WallSide::kAuto &&
+                         (cmd.far_fit || cmd.fit.coverage < params_.side_hold_coverage);
+  const WallSide measured_side = keep_side ? belief->side : params_.side;
+  const bool hold = believed && params_.min_fit_coverage > 0.0 &&
+                    cmd.fit.coverage < params_.min_fit_coverage;
+  if (!hold) {
+    Steer(grid, ext, measured_side, params_.derivative_form, belief, &cmd);
+    if (cmd.flow_available || params_.no_data == NoDataAction::kStraight) return cmd;
+    if (params_.no_data == NoDataAction::kModelFit) {
+      // No quarter-turn pair: the single-wall fit's derivative uses every valid sample.
+      if (cmd.fit.ok) Steer(grid, ext, measured_side, DerivativeForm::kModelFit, belief, &cmd);
+      return cmd;
     }
-  } else {
-    chosen = eval(cmd.theta_ref_rad);
-    (cmd.side == WallSide::kLeft ? cmd.cost_left : cmd.cost_right) = chosen.cost;
+    if (!believed) return cmd;
   }
-  if (chosen.usable == 0) return cmd;
-
-  cmd.flow_available = true;
-  cmd.q = chosen.q;
-  cmd.cost = chosen.cost;
-  const double limit = params_.max_yaw_rate_rad_per_s;
-  cmd.yaw_rate_rad_per_s = std::clamp(params_.steering_gain * chosen.q, -limit, limit);
+  // Too little data: the believed wall's flow on the full circle stands in, on the
+  // believed side when there is one.
+  cmd.held = true;
+  Steer(grid,
+        Kappa(SingleWallCircleFlow(grid, belief->theta_rad, belief->mu_per_s),
+              AntipodePolicy::kRequireBoth),
+        params_.side == WallSide::kAuto && belief->side != WallSide::kAuto ? belief->side
+                                                                           : params_.side,
+        params_.derivative_form, belief, &cmd);
   return cmd;
 }
 

@@ -47,6 +47,10 @@ struct WallBelief2D {
   /// Independent of `valid`: the least mu the distance regulation may use at the next
   /// update (WallFollower2DParams::limit_mu_drop), 1/s; 0: no bound. See MuFloorAfter.
   double mu_floor_per_s = 0;
+  /// The side the last command steered by measured flow used (kAuto: none yet); the
+  /// side held while the measurement cannot be trusted (WallFollower2DParams::far_fit_ratio,
+  /// side_hold_coverage).
+  WallSide side = WallSide::kAuto;
 };
 
 /// The kinematic bound on the regulated mu one step later: the distance to the
@@ -154,6 +158,15 @@ CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<doub
                                  double theta_ref_rad, DerivativeForm form,
                                  double tan_regularization);
 
+/// The command when no sample is usable (no bearing with lambda valid at alpha and
+/// alpha + pi/2, or no mu). kStraight: q = 0 (the paper; the vehicle flies on).
+/// kModelFit: if the single-wall fit of the valid kappa exists, q from it
+/// (DerivativeForm::kModelFit, which needs no quarter-turn partner); else q = 0.
+/// kBelievedWall: with a valid belief, the law on the believed wall's full-circle flow
+/// (as WallFollower2DParams::min_fit_coverage's hold; Command2D::held); else q = 0.
+/// docs/closed-loop.md, "Mechanism 3", measures them.
+enum class NoDataAction { kStraight, kModelFit, kBelievedWall };
+
 /// Parameters of WallFollower2D. Units in the names; angles in radians.
 struct WallFollower2DParams {
   WallSide side = WallSide::kAuto;
@@ -187,6 +200,17 @@ struct WallFollower2DParams {
   /// limit_mu_drop: lambda = kappa / max(mu, floor)). Experimental, off by default
   /// (docs/closed-loop.md, "Mechanism 3").
   bool lambda_on_regulated_mu = false;
+  /// The far-wall test (docs/closed-loop.md, "Mechanism 3"): with a valid belief, a fit
+  /// whose mu is below far_fit_ratio times the kinematic floor (WallBelief2D::mu_floor_per_s)
+  /// describes a wall farther than the nearest surface can be (MuFloorAfter), so the
+  /// nearest one is unmeasured: the Section 4 side switch keeps the belief's side and
+  /// the belief is not replaced by that fit (Command2D::far_fit). 0 disables it. In [0, 1].
+  double far_fit_ratio = 0.0;
+  /// What to do when the Section 3 usable set is empty (flow_available would be false).
+  NoDataAction no_data = NoDataAction::kStraight;
+  /// Below this fit coverage the Section 4 side switch is not evaluated: the side stays
+  /// the belief's (WallBelief2D::side). 0 disables it. In [0, 1].
+  double side_hold_coverage = 0.0;
 };
 
 /// One control update.
@@ -203,7 +227,9 @@ struct Command2D {
   double cost_left = 0;           ///< E for the left reference (when evaluated)
   double cost_right = 0;          ///< E for the right reference (when evaluated)
   SingleWallFit fit;              ///< The single-wall fit of the measured kappa.
-  bool held = false;              ///< The command came from the belief (min_fit_coverage).
+  bool held = false;              ///< The command came from the belief (min_fit_coverage,
+                                  ///< NoDataAction::kBelievedWall).
+  bool far_fit = false;           ///< The fit failed the far-wall test (far_fit_ratio).
 };
 
 /// The paper's controller. Stateless: Update is a pure function of the flow and the
@@ -222,6 +248,12 @@ class WallFollower2D {
   const WallFollower2DParams& params() const { return params_; }
 
  private:
+  /// mu, theta_r, the side choice and q for the extended flow `ext` (measured or the
+  /// belief's), into `cmd`; the side is `side` (kAuto: Section 4's smaller E), q's
+  /// derivative estimate `form`.
+  void Steer(const BearingGrid& grid, const ExtendedFlow& ext, WallSide side,
+             DerivativeForm form, const WallBelief2D* belief, Command2D* cmd) const;
+
   WallFollower2DParams params_;
 };
 

@@ -6,6 +6,7 @@
 #include <limits>
 #include <fmt/format.h>
 #include <stdexcept>
+#include <utility>
 
 #include "control/frames.h"
 
@@ -124,6 +125,23 @@ class RenderedFlowSensor final : public FlowSensor2D {
 
 }  // namespace
 
+std::string NoDataActionName(control::NoDataAction action) {
+  switch (action) {
+    case control::NoDataAction::kStraight: return "straight";
+    case control::NoDataAction::kModelFit: return "fit";
+    case control::NoDataAction::kBelievedWall: return "belief";
+  }
+  return "straight";
+}
+
+control::NoDataAction ParseNoDataAction(const std::string& text, const std::string& option) {
+  if (text == "straight") return control::NoDataAction::kStraight;
+  if (text == "fit") return control::NoDataAction::kModelFit;
+  if (text == "belief") return control::NoDataAction::kBelievedWall;
+  throw std::invalid_argument(
+      fmt::format("{}: expected straight, fit or belief, got '{}'", option, text));
+}
+
 std::string WallSideName(control::WallSide side) {
   switch (side) {
     case control::WallSide::kLeft: return "left";
@@ -153,11 +171,40 @@ control::AntipodePolicy ResolveAntipodePolicy(const SimConfig& c) {
       "--antipode: expected auto, both, one-sided or believed, got '{}'", c.antipode));
 }
 
+control::WallFollower2DParams FollowerParams(const SimConfig& c) {
+  const bool rendered = c.sensor == "rendered";
+  control::WallFollower2DParams p;
+  p.side = c.side;
+  p.distance_control = c.distance_control;
+  p.mu_ref_per_s = c.speed_m_per_s / c.distance_m;
+  p.gain_k_s = c.gain_k_s;
+  p.steering_gain = c.steering_gain;
+  if (c.max_yaw_rate_rad_per_s > 0.0) p.max_yaw_rate_rad_per_s = c.max_yaw_rate_rad_per_s;
+  p.antipode_policy = ResolveAntipodePolicy(c);
+  if (!c.missing_flow) return p;  // The missing-flow controller's reactions are off.
+  p.min_fit_coverage = c.hold_coverage;
+  p.limit_mu_drop = c.limit_mu_drop;
+  p.lambda_on_regulated_mu = p.limit_mu_drop && c.lambda_on_regulated_mu.value_or(rendered);
+  p.far_fit_ratio = c.far_fit_ratio.value_or(rendered ? kRenderedFarFitRatio : 0.0);
+  p.no_data = c.no_data;
+  p.side_hold_coverage =
+      c.side_hold_coverage.value_or(rendered ? kRenderedSideHoldCoverage : 0.0);
+  return p;
+}
+
 void ValidateSimConfig(const SimConfig& c) {
   ResolveAntipodePolicy(c);  // Throws naming --antipode.
   RequireNonNegative(c.hold_coverage, "--hold-coverage");
   if (c.hold_coverage > 1.0) {
     throw std::invalid_argument(fmt::format("--hold-coverage: must be in [0, 1], got {}", c.hold_coverage));
+  }
+  for (const auto& [value, option] : {std::pair{c.far_fit_ratio, "--far-fit"},
+                                      std::pair{c.side_hold_coverage, "--side-hold-coverage"}}) {
+    if (!value) continue;
+    RequireNonNegative(*value, option);
+    if (*value > 1.0) {
+      throw std::invalid_argument(fmt::format("{}: must be in [0, 1], got {}", option, *value));
+    }
   }
   if (c.sensor != "ideal" && c.sensor != "rendered") {
     throw std::invalid_argument(
@@ -207,7 +254,7 @@ void ValidateSimConfig(const SimConfig& c) {
 struct ClosedLoop2D::Impl {
   Impl(const worlds::World& world, const SimConfig& c)
       : scene(world.meshes, world.materials),
-        follower(MakeParams(c)),
+        follower(FollowerParams(c)),
         unicycle(c.speed_m_per_s),
         fed(c.bearings) {
     if (c.sensor == "rendered") {
@@ -217,21 +264,6 @@ struct ClosedLoop2D::Impl {
     } else {
       sensor = std::make_unique<IdealFlowSensor>(scene, c, &times);
     }
-  }
-
-  static control::WallFollower2DParams MakeParams(const SimConfig& c) {
-    control::WallFollower2DParams p;
-    p.side = c.side;
-    p.distance_control = c.distance_control;
-    p.mu_ref_per_s = c.speed_m_per_s / c.distance_m;
-    p.gain_k_s = c.gain_k_s;
-    p.steering_gain = c.steering_gain;
-    if (c.max_yaw_rate_rad_per_s > 0.0) p.max_yaw_rate_rad_per_s = c.max_yaw_rate_rad_per_s;
-    p.antipode_policy = ResolveAntipodePolicy(c);
-    p.min_fit_coverage = c.missing_flow ? c.hold_coverage : 0.0;
-    p.limit_mu_drop = c.missing_flow && c.limit_mu_drop;
-    p.lambda_on_regulated_mu = p.limit_mu_drop && c.lambda_on_regulated_mu;
-    return p;
   }
 
   /// Distance from the vehicle's centre to the nearest surface (m); +inf if

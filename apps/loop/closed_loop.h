@@ -54,8 +54,17 @@ struct SimConfig {
   double hold_coverage = 0.0;
   /// WallFollower2DParams::limit_mu_drop with missing_flow on.
   bool limit_mu_drop = true;
-  /// WallFollower2DParams::lambda_on_regulated_mu (with limit_mu_drop; experimental).
-  bool lambda_on_regulated_mu = false;
+  /// WallFollower2DParams::lambda_on_regulated_mu (with limit_mu_drop); unset: auto
+  /// (on for the rendered sensor, off for the ideal one; docs/closed-loop.md, "Mechanism 3").
+  std::optional<bool> lambda_on_regulated_mu;
+  /// WallFollower2DParams::far_fit_ratio with missing_flow on; unset: auto
+  /// (kRenderedFarFitRatio for the rendered sensor, 0 = off for the ideal one).
+  std::optional<double> far_fit_ratio;
+  /// WallFollower2DParams::no_data with missing_flow on (off: kStraight).
+  control::NoDataAction no_data = control::NoDataAction::kStraight;
+  /// WallFollower2DParams::side_hold_coverage with missing_flow on; unset: auto
+  /// (kRenderedSideHoldCoverage for the rendered sensor, 0 = off for the ideal one).
+  std::optional<double> side_hold_coverage;
   // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
   std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
   std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().
@@ -64,6 +73,11 @@ struct SimConfig {
   double gyro_noise_rad_per_s = 0.0;          ///< Gyro white noise per axis and reading.
   Eigen::Vector3d gyro_bias_rad_per_s{0, 0, 0};  ///< Constant gyro bias (body frame).
 };
+
+/// The rendered loop's defaults of the far-wall test and the side hold (measured in
+/// docs/closed-loop.md, "Mechanism 3": gaps, 10 seeds x 5 min, 0 contacts).
+inline constexpr double kRenderedFarFitRatio = 0.7;
+inline constexpr double kRenderedSideHoldCoverage = 0.3;
 
 /// Throws std::invalid_argument naming the option for any value out of range
 /// (non-finite, zero/negative speed, rate, duration, distance, radius; a
@@ -160,8 +174,17 @@ class ClosedLoop2D {
   control::WallBelief2D belief_{};
 };
 
+/// The controller parameters a config resolves to (the auto settings made explicit;
+/// the missing-flow reactions off with missing_flow off).
+control::WallFollower2DParams FollowerParams(const SimConfig& config);
+
 /// The antipode policy a config resolves to (SimConfig::antipode).
 control::AntipodePolicy ResolveAntipodePolicy(const SimConfig& config);
+
+/// "straight", "fit", "belief".
+std::string NoDataActionName(control::NoDataAction action);
+/// Parses "straight", "fit", "belief"; throws std::invalid_argument naming `option`.
+control::NoDataAction ParseNoDataAction(const std::string& text, const std::string& option);
 
 /// "left", "right", "auto".
 std::string WallSideName(control::WallSide side);

@@ -47,8 +47,13 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
   j["missing_flow"] = c.missing_flow;
   j["antipode"] = c.antipode;
   j["hold_coverage"] = c.hold_coverage;
-  j["limit_mu_drop"] = c.limit_mu_drop;
-  j["lambda_on_regulated_mu"] = c.lambda_on_regulated_mu;
+  // The controller's missing-flow reactions as resolved (auto made explicit).
+  const control::WallFollower2DParams p = FollowerParams(c);
+  j["limit_mu_drop"] = p.limit_mu_drop;
+  j["lambda_on_regulated_mu"] = p.lambda_on_regulated_mu;
+  j["far_fit_ratio"] = p.far_fit_ratio;
+  j["no_data"] = NoDataActionName(p.no_data);
+  j["side_hold_coverage"] = p.side_hold_coverage;
   if (c.sensor == "rendered") AddRenderedSensorJson(c, j);
   return j;
 }

@@ -28,6 +28,21 @@ SimConfig RenderedConfig(const std::string& world, double duration_s) {
   return c;
 }
 
+// Flies a whole run; its contacts and least clearance (the scene's, ground truth).
+struct Flight {
+  std::int64_t collisions = 0;
+  double min_clearance_m = 1e9;
+};
+Flight FlyRun(const worlds::World& world, const SimConfig& c) {
+  ClosedLoop2D loop(world, c);
+  Flight f;
+  for (std::int64_t k = 0; k < loop.steps_total(); ++k) {
+    f.min_clearance_m = std::min(f.min_clearance_m, loop.Step().clearance_m);
+  }
+  f.collisions = loop.collisions();
+  return f;
+}
+
 TEST(ClosedLoopRendered, CorridorClearanceStaysWithinTheTwoWallBounds) {
   // The corridor is 2.5 m wide; with d = 1 m the paper's law in two walls
   // settles where the mu of both walls matches mu_r (closed form below; the
@@ -189,17 +204,16 @@ TEST(ClosedLoopRendered, TheFollowedWallGoingTexturelessIsNotMistakenForTheFarWa
     if (!fixed) {
       c.antipode = "one-sided";
       c.limit_mu_drop = false;
+      c.lambda_on_regulated_mu = false;
+      c.far_fit_ratio = 0.0;
+      c.side_hold_coverage = 0.0;
     }
-    ClosedLoop2D loop(world, c);
-    double min_c = 1e9;
-    for (std::int64_t k = 0; k < loop.steps_total(); ++k) {
-      min_c = std::min(min_c, loop.Step().clearance_m);
-    }
+    const Flight f = FlyRun(world, c);
     if (fixed) {
-      EXPECT_EQ(loop.collisions(), 0);
-      EXPECT_GT(min_c, kMargin_m);
+      EXPECT_EQ(f.collisions, 0);
+      EXPECT_GT(f.min_clearance_m, kMargin_m);
     } else {
-      EXPECT_GE(loop.collisions(), 1) << "the old policy should reproduce the contact";
+      EXPECT_GE(f.collisions, 1) << "the old policy should reproduce the contact";
     }
   }
 }
@@ -222,4 +236,35 @@ TEST(ClosedLoopRendered, AntipodePolicyNamesResolveAndBadOnesAreRejected) {
 }
 
 }  // namespace
+
+TEST(ClosedLoopRendered, TheWestSectionBeforeTheNorthWestCornerIsPassed) {
+  // docs/closed-loop.md, "Mechanism 3": seed 9 with image and gyro noise follows the
+  // west wall north into its textureless section (y in [6, 8]) 2-4 m before the north
+  // wall. With the bounded mu in the regulation only (the loop before), fits of the far
+  // walls (mu ~0.1 where the floor says >= 0.4) flip the side switch, the vehicle turns
+  // left into the unseen wall and touches it at t = 38.45 s. With lambda on the bounded
+  // mu, the far-wall test and the side hold it turns right at the corner. Reference:
+  // the scene's clearance (ground truth); kMargin_m is far below the 0.8 m it keeps.
+  constexpr double kMargin_m = 0.35;
+  const worlds::World world = worlds::MakeBuiltinWorld("gaps");
+  for (bool fixed : {true, false}) {
+    SimConfig c = RenderedConfig("gaps", 40.0);
+    c.seed = 9;
+    c.image_noise_grey_levels = 2.0;
+    c.gyro_noise_rad_per_s = 0.005;
+    if (!fixed) {
+      c.lambda_on_regulated_mu = false;
+      c.far_fit_ratio = 0.0;
+      c.side_hold_coverage = 0.0;
+    }
+    const Flight f = FlyRun(world, c);
+    if (fixed) {
+      EXPECT_EQ(f.collisions, 0);
+      EXPECT_GT(f.min_clearance_m, kMargin_m);
+    } else {
+      EXPECT_GE(f.collisions, 1) << "the loop before should reproduce the contact";
+    }
+  }
+}
+
 }  // namespace wallflow::loop

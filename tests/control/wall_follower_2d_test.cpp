@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -773,6 +774,137 @@ TEST(WallFollower2D, RegulationUsesTheBoundedMuAndOptionallyNormalisesByIt) {
     EXPECT_NEAR(WallFollower2D(p).Update(f, &b).mu_regulation_per_s, mu, kTol);
     p.limit_mu_drop = true;
   }
+}
+
+
+TEST(WallFollower2D, FarWallFitKeepsTheBelievedSideAndBelief) {
+  // A wall on the right, parallel (theta = pi), measured at mu = 0.1 (5 m at v = 0.5)
+  // where the kinematic floor says the nearest surface is within 1.05 m (floor 0.476):
+  // 0.1 < 0.5 * 0.476, so the fit is of a farther wall and the side switch, which on
+  // this flow alone picks the right (E_left - E_right = (3 pi / 2) mu^2/mu^2 > 0, the
+  // SwitchingPicksTheSideOfTheWall closed form), keeps the believed left side.
+  const BearingGrid grid(80);
+  WallFollower2DParams p;
+  p.mu_ref_per_s = 0.5;
+  p.limit_mu_drop = true;
+  p.far_fit_ratio = 0.5;
+  const WallFollower2D wf(p);
+  const CircleFlow f = SingleWallCircleFlow(grid, kPi, 0.1);
+  WallBelief2D b{true, 0.05, 0.5};
+  b.mu_floor_per_s = 0.5 / 1.05;
+  b.side = WallSide::kLeft;
+  const Command2D c = wf.Update(f, &b);
+  EXPECT_TRUE(c.far_fit);
+  EXPECT_FALSE(c.held);
+  EXPECT_EQ(c.side, WallSide::kLeft);
+  EXPECT_TRUE(c.flow_available);
+  // The far fit does not replace the belief (the wall followed went unmeasured).
+  const WallBelief2D next = wf.NextBelief(c, b);
+  EXPECT_EQ(next.theta_rad, b.theta_rad);
+  EXPECT_EQ(next.mu_per_s, b.mu_per_s);
+  EXPECT_EQ(next.side, WallSide::kLeft);
+  // Without a believed side, or with the fit consistent with the floor (mu = 0.3 >
+  // 0.5 * 0.476), the switch is free and picks the right.
+  WallBelief2D no_side = b;
+  no_side.side = WallSide::kAuto;
+  EXPECT_EQ(wf.Update(f, &no_side).side, WallSide::kRight);
+  const Command2D near = wf.Update(SingleWallCircleFlow(grid, kPi, 0.3), &b);
+  EXPECT_FALSE(near.far_fit);
+  EXPECT_EQ(near.side, WallSide::kRight);
+  EXPECT_EQ(wf.NextBelief(near, b).side, WallSide::kRight);
+  // Off (ratio 0): the paper's switch.
+  p.far_fit_ratio = 0.0;
+  EXPECT_EQ(WallFollower2D(p).Update(f, &b).side, WallSide::kRight);
+}
+
+TEST(WallFollower2D, LowCoverageKeepsTheBelievedSide) {
+  // The right-hand wall seen only within 50 deg of the heading and the tail (the
+  // Section 3 usable set: alpha in 40..50 deg and its images; the fit's coverage, the
+  // least eigenvalue of the sin^4 / sin^2 cos^2 Gram matrix on those arcs over pi/4,
+  // is 0.34, against 1 on the full circle): below side_hold_coverage = 0.5 the believed
+  // left side is kept; with full data the switch picks the right.
+  const BearingGrid grid(80);
+  WallFollower2DParams p;
+  p.distance_control = false;
+  p.side_hold_coverage = 0.5;
+  const WallFollower2D wf(p);
+  CircleFlow f = SingleWallCircleFlow(grid, kPi - 0.1, 0.5);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(50 * kPi / 180)) f.valid[i] = 0;
+  }
+  WallBelief2D b{true, 0.1, 0.5};
+  b.side = WallSide::kLeft;
+  const Command2D free = WallFollower2D(NoDistance(WallSide::kAuto)).Update(f);
+  ASSERT_TRUE(free.flow_available);
+  ASSERT_EQ(free.side, WallSide::kRight) << "the unconstrained switch on the thin data";
+  const Command2D c = wf.Update(f, &b);
+  ASSERT_LT(c.fit.coverage, 0.5);
+  EXPECT_EQ(c.side, WallSide::kLeft);
+  EXPECT_DOUBLE_EQ(c.theta_ref_rad, 0.0);
+  EXPECT_EQ(wf.Update(SingleWallCircleFlow(grid, kPi - 0.1, 0.5), &b).side, WallSide::kRight);
+}
+
+TEST(WallFollower2D, NoDataSteersOnTheBelievedWallAwayFromIt) {
+  // Nothing measured; the belief: the left wall at d = 1 m (mu_b = 0.5 = mu_r, so
+  // theta_r = 0) approached at theta_b = 0.6 rad. The command is eq (7) on the
+  // believed wall's flow, i.e. the closed form q(0.6; 0) = (pi/4)(sin 1.2 - 3 sin 0.6)
+  // < 0: a right turn, away from the wall. Without the option: q = 0 (straight on).
+  constexpr double kTol = 1e-12;  // the 80-point rule integrates eq (7) exactly here
+  const BearingGrid grid(80);
+  WallFollower2DParams p;
+  p.derivative_form = DerivativeForm::kPaperTan;
+  p.mu_ref_per_s = 0.5;
+  p.no_data = NoDataAction::kBelievedWall;
+  CircleFlow f(80);
+  std::fill(f.valid.begin(), f.valid.end(), std::uint8_t{0});
+  WallBelief2D b{true, 0.6, 0.5};
+  b.side = WallSide::kLeft;
+  const Command2D c = WallFollower2D(p).Update(f, &b);
+  ASSERT_TRUE(c.held);
+  ASSERT_TRUE(c.flow_available);
+  EXPECT_EQ(c.side, WallSide::kLeft);
+  EXPECT_NEAR(c.theta_ref_rad, 0.0, kTol);
+  EXPECT_NEAR(c.q, kPi / 4 * (std::sin(1.2) - 3 * std::sin(0.6)), kTol);
+  EXPECT_LT(c.yaw_rate_rad_per_s, 0.0);
+  p.no_data = NoDataAction::kStraight;
+  const Command2D off = WallFollower2D(p).Update(f, &b);
+  EXPECT_FALSE(off.flow_available);
+  EXPECT_EQ(off.q, 0.0);
+}
+
+
+TEST(WallFollower2D, NoDataFitSteersOnTheValidSamplesWithoutQuarterTurnPartners) {
+  // The left wall approached at theta = 0.6, seen only within 20 deg of the heading and
+  // the tail: no bearing has its quarter-turn partner, so the Section 3 usable set is
+  // empty. kModelFit steers on the single-wall fit of those samples, exact for one wall:
+  // q = -int_valid (lambda - lambda_r) d lambda / d theta da with lambda = sin a sin(a + t),
+  // d lambda / d theta = sin a cos(a + t) (EQUATIONS.md (4)), by the grid rule.
+  const BearingGrid grid(80);
+  const double theta = 0.6;
+  CircleFlow f = SingleWallCircleFlow(grid, theta, 0.5);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(20 * kPi / 180)) f.valid[i] = 0;
+  }
+  WallFollower2DParams p;
+  p.side = WallSide::kLeft;
+  p.mu_ref_per_s = 0.5;  // mu = mu_r: theta_r = 0
+  const Command2D straight = WallFollower2D(p).Update(f);
+  ASSERT_FALSE(straight.flow_available);
+  ASSERT_EQ(straight.usable_fraction, 0.0);
+  p.no_data = NoDataAction::kModelFit;
+  const Command2D c = WallFollower2D(p).Update(f);
+  ASSERT_TRUE(c.flow_available);
+  EXPECT_FALSE(c.held);
+  double q = 0;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (!f.valid[i]) continue;
+    const double a = grid.alpha_rad(i);
+    q -= (std::sin(a) * std::sin(a + theta) - std::sin(a) * std::sin(a)) * std::sin(a) *
+         std::cos(a + theta) * grid.step_rad();
+  }
+  // Tolerance: the fit is exact up to rounding in the normal equations (1e-12 relative).
+  EXPECT_NEAR(c.q, q, 1e-12);
+  EXPECT_LT(c.q, 0.0) << "a right turn, away from the wall on the left";
 }
 
 }  // namespace
