@@ -135,18 +135,27 @@ void BM_RawEmbree(benchmark::State& state) {
         const auto px = rays.tile_pixels(tile);
         for (std::size_t s = 0; s < px.size(); s += 16) {
           const std::size_t n = std::min<std::size_t>(16, px.size() - s);
+          // Gather the directions first, then fill the packet in one branch-free
+          // loop: written as one loop with the gather inside, the compiler fills
+          // the packet with scalar stores that Embree's vector loads then wait
+          // for (about 30 % slower, docs/performance.md).
+          alignas(64) float dx[16], dy[16], dz[16];
+          for (std::size_t k = 0; k < 16; ++k) {
+            const Eigen::Vector3f& d = dirs[px[s + (k < n ? k : 0)]];
+            dx[k] = d.x();
+            dy[k] = d.y();
+            dz[k] = d.z();
+          }
           alignas(64) RTCRayHit16 rh;
           alignas(64) int valid[16];
           for (std::size_t k = 0; k < 16; ++k) {
-            const bool on = k < n;
-            const Eigen::Vector3f& d = dirs[px[s + (on ? k : 0)]];
-            valid[k] = on ? -1 : 0;
+            valid[k] = k < n ? -1 : 0;
             rh.ray.org_x[k] = p.x();
             rh.ray.org_y[k] = p.y();
             rh.ray.org_z[k] = p.z();
-            rh.ray.dir_x[k] = d.x();
-            rh.ray.dir_y[k] = d.y();
-            rh.ray.dir_z[k] = d.z();
+            rh.ray.dir_x[k] = dx[k];
+            rh.ray.dir_y[k] = dy[k];
+            rh.ray.dir_z[k] = dz[k];
             rh.ray.tnear[k] = 0.0f;
             rh.ray.tfar[k] = std::numeric_limits<float>::max();
             rh.ray.time[k] = 0.0f;
