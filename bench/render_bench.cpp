@@ -136,9 +136,9 @@ void BM_RawEmbree(benchmark::State& state) {
         for (std::size_t s = 0; s < px.size(); s += 16) {
           const std::size_t n = std::min<std::size_t>(16, px.size() - s);
           // Gather the directions first, then fill the packet in one branch-free
-          // loop: written as one loop with the gather inside, the compiler fills
-          // the packet with scalar stores that Embree's vector loads then wait
-          // for (about 30 % slower, docs/performance.md).
+          // loop: written as one loop with the gather inside, this measured about
+          // 30 % slower (likely scalar stores that Embree's vector loads wait
+          // for; docs/performance.md).
           alignas(64) float dx[16], dy[16], dz[16];
           for (std::size_t k = 0; k < 16; ++k) {
             const Eigen::Vector3f& d = dirs[px[s + (k < n ? k : 0)]];
