@@ -181,6 +181,7 @@ void RunQCurve3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
   if (Given(sub, "--points", &v)) {
     c.points = static_cast<std::size_t>(ParseCount(v, "--points", false));
   }
+  c.wall_band_rad = loop::ParseAngleRad(a.wall_band, "--wall-band");
   const std::filesystem::path out_dir = Given(sub, "--out", &v) && !v.empty()
                                             ? std::filesystem::path(v)
                                             : loop::DefaultOutDir("qcurve");
@@ -189,9 +190,10 @@ void RunQCurve3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
   loop::WriteQCurve3DOutputs(c, r, out);
   out.Commit();
   std::printf("q(theta), single plane, 3d controller: theta_r = %.6f rad (%.2f deg), psi = %.2f "
-              "deg, psi_r = %.2f deg, %zux%zu sphere grid\n",
+              "deg, psi_r = %.2f deg, %zux%zu sphere grid, band |b| < %.2f deg (m = %.4f)\n",
               c.theta_ref_rad, c.theta_ref_rad * 180 / kPi, c.psi_rad * 180 / kPi,
-              r.psi_ref_rad * 180 / kPi, c.n_azimuth, c.n_elevation);
+              r.psi_ref_rad * 180 / kPi, c.n_azimuth, c.n_elevation, r.band_edge_rad * 180 / kPi,
+              r.band_m);
   std::fputs(loop::EquilibriaText(r.equilibria, r.basin, r.basin_note).c_str(), stdout);
   std::printf("wrote %s (qcurve.csv, qcurve.png, summary.json)\n", out_dir.string().c_str());
 }
@@ -250,9 +252,14 @@ std::function<bool()> AddQCurve3DOptions(CLI::App* sub) {
   sub->add_option("--psi-r", a->psi_r, "3d: tilt of the reference pattern (default: --psi)");
   sub->add_option("--sphere-grid", a->sphere_grid, "3d: azimuths x elevations (azimuths a multiple of 4)")
       ->capture_default_str();
+  a->wall_band = "90deg";  // qcurve: the paper's full band unless asked (sim: 45deg)
+  sub->add_option("--wall-band", a->wall_band,
+                  "3d: integrate each band over |elevation| < this, in (0, 90deg] (the sim's "
+                  "yaw-law window, docs/paper-3d.md 7b); 90deg is the paper's full band")
+      ->capture_default_str();
   return [sub, a] {
     if (!Is3D(a->controller)) {
-      RejectGiven(sub, {"--psi", "--psi-r", "--sphere-grid"}, "2d", "a 3d option");
+      RejectGiven(sub, {"--psi", "--psi-r", "--sphere-grid", "--wall-band"}, "2d", "a 3d option");
       return false;
     }
     RunQCurve3DCommand(sub, *a);

@@ -12,6 +12,7 @@
 #include "control/frames.h"
 #include "control/single_plane.h"
 #include "control/sphere_flow.h"
+#include "control/wall_follower_3d.h"
 
 namespace wallflow::loop {
 
@@ -36,8 +37,24 @@ QCurve3DResult ComputeQCurve3D(const QCurve3DConfig& c) {
   const control::SphereGrid grid(c.n_azimuth, c.n_elevation);
   QCurve3DResult r;
   r.psi_ref_rad = c.psi_ref_rad.value_or(c.psi_rad);
-  const std::function<double(double)> q = [&grid, &c, psr = r.psi_ref_rad](double theta) {
-    return control::QForSinglePlane(grid, theta, c.psi_rad, c.theta_ref_rad, psr);
+  std::vector<double> weights;
+  try {
+    r.band_edge_rad = control::BandEdgeRad(grid, c.wall_band_rad);
+    weights = control::BandQuadratureWeights(grid, c.wall_band_rad);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("--wall-band: {} (grid {}x{})", e.what(),
+                                            c.n_azimuth, c.n_elevation));
+  }
+  r.band_m = control::BandShapeForEdge(r.band_edge_rad).m;
+  // The sampled controller's q for the plane at theta (v = 1 m/s, d = 1 m): exact flow
+  // on the grid, the windowed band quadrature, mu3, the shift identity, the azimuth
+  // sum. On the full band (weights and shape exact) this is QForSinglePlane bit for bit.
+  const std::function<double(double)> q = [&](double theta) {
+    const control::SphereFlow f = control::PlaneSphereFlow(
+        grid, control::PlaneNormal_S(theta, c.psi_rad), 1.0, Eigen::Vector3d::UnitX());
+    const control::SphereKappa k = control::ComputeKappa(f, weights, r.band_edge_rad);
+    if (!(k.mu3_per_s > 0)) return 0.0;
+    return control::EvaluateReference3D(grid, k, c.theta_ref_rad, r.psi_ref_rad).q;
   };
   for (std::size_t j = 0; j < c.points; ++j) {
     const double th = kTwoPi * static_cast<double>(j) / static_cast<double>(c.points);
@@ -67,9 +84,9 @@ void WriteQCurve3DOutputs(const QCurve3DConfig& c, const QCurve3DResult& r, cons
   for (const auto& e : r.equilibria) marks.push_back({e.theta_rad, e.stable});
   const std::string title = fmt::format(
       "q(theta), single plane (3d), theta_r = {:.4f} pi, psi = {:.1f} deg, psi_r = {:.1f} deg, "
-      "{}x{}",
+      "{}x{}, band {:.1f} deg",
       c.theta_ref_rad / kPi, c.psi_rad * 180 / kPi, r.psi_ref_rad * 180 / kPi, c.n_azimuth,
-      c.n_elevation);
+      c.n_elevation, r.band_edge_rad * 180 / kPi);
   WriteFileAtomic(out.Path("qcurve.png"),
                   EncodePng(DrawQCurve(r.theta_rad, {r.q}, {"sphere grid"}, marks,
                                        c.theta_ref_rad, title)));
@@ -80,6 +97,9 @@ void WriteQCurve3DOutputs(const QCurve3DConfig& c, const QCurve3DResult& r, cons
   j["psi_r_rad"] = r.psi_ref_rad;
   j["sphere_grid"] = {c.n_azimuth, c.n_elevation};
   j["points"] = c.points;
+  j["wall_band_rad"] = c.wall_band_rad;
+  j["band_edge_rad"] = r.band_edge_rad;
+  j["band_m"] = r.band_m;
   j["slope_at_theta_r"] = r.slope_at_theta_r;
   AddEquilibriaJson(r.equilibria, r.basin, r.basin_note, j);
   WriteFileAtomic(out.Path("summary.json"), j.dump(2) + "\n");

@@ -23,6 +23,10 @@ struct QCurve3DConfig {
   std::optional<double> psi_ref_rad;
   std::size_t n_azimuth = 64, n_elevation = 32;  ///< --sphere-grid AxE
   std::size_t points = 720;                      ///< theta_j = 2 pi j / points
+  /// --wall-band: each band is integrated over |b| < this (control/wall_follower_3d.h
+  /// WallFollower3DParams::band_half_width_rad, docs/paper-3d.md Section 7b), in
+  /// (0, pi/2]; pi/2 (the default here) is the paper's full band.
+  double wall_band_rad = 1.5707963267948966;
 };
 
 struct QCurve3DResult {
@@ -32,10 +36,13 @@ struct QCurve3DResult {
   std::string basin_note;         ///< Why there is no basin, when there is none.
   double slope_at_theta_r = 0.0;  ///< dq/dtheta at theta_r (central difference)
   double psi_ref_rad = 0.0;       ///< the reference tilt used
+  double band_edge_rad = 0.0;     ///< the window's edge on the grid (BandEdgeRad)
+  double band_m = 2.0;            ///< the window's shape m (BandShape; 2 on the full band)
 };
 
 /// Throws std::invalid_argument (naming the option) for |psi| or |psi_r| >= pi/2, a
-/// bad grid or point count.
+/// bad grid or point count, or a --wall-band outside (0, pi/2] or keeping fewer than
+/// two elevations per side.
 QCurve3DResult ComputeQCurve3D(const QCurve3DConfig& config);
 
 /// qcurve.csv (theta_rad,q), qcurve.png, summary.json into `out`.
