@@ -10,11 +10,11 @@ cmake --build "$build" --target wallflow_control wallflow_loop
 cv="$(pkg-config --libs opencv4)"
 flags="-std=c++20 -O2 -I. -I/usr/include/eigen3 -isystem /usr/include/opencv4"
 g++ $flags docs/scripts/paper3d_analysis.cpp "$build/control/libwallflow_control.a" $cv \
-  -o "$build/paper3d_analysis"
+  -lfmt -o "$build/paper3d_analysis"
 g++ $flags docs/scripts/paper3d_worlds.cpp "$build/apps/libwallflow_loop.a" \
   "$build/worlds/libwallflow_worlds.a" "$build/render/libwallflow_render.a" \
   "$build/vision/libwallflow_vision.a" "$build/control/libwallflow_control.a" \
   $cv -lembree3 -lassimp -lfmt -lyaml-cpp -ltbb -o "$build/paper3d_worlds"
 mkdir -p docs/img
-"$build/paper3d_analysis" docs/img
+"$build/paper3d_analysis" docs/img   # "$build/paper3d_analysis" docs/img windows: Section 5's windowed part only
 "$build/paper3d_worlds" docs/img

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fmt/format.h>
 #include <functional>
 #include <string>
 #include <vector>
@@ -116,7 +117,8 @@ double EquilibriumNear(double theta_r, double psi, double psi_r) {
 
 enum Outcome { kLeftFollow, kRightFollow, kCollision, kOther };
 
-Outcome Fly(double theta0, double psi, double gain, bool distance_control, double d0, FlightLog3D* keep = nullptr) {
+Outcome Fly(double theta0, double psi, double gain, bool distance_control, double d0, FlightLog3D* keep = nullptr,
+            double band_half_width_rad = kPi / 2) {
   AnalyticScene3D scene;
   scene.planes.push_back({Eigen::Vector3d(0, std::cos(psi), std::sin(psi)), d0});
   FlightOptions3D o;
@@ -129,6 +131,7 @@ Outcome Fly(double theta0, double psi, double gain, bool distance_control, doubl
   // The paper's mu (distance along the normal), so that "converged" means d = 1 m for
   // every tilt; kInPlane would hold 1 m in the yaw plane instead (cos psi m along it).
   o.wall.distance_measure = DistanceMeasure::kTotal;
+  o.wall.band_half_width_rad = band_half_width_rad;
   const FlightLog3D log = FlyAnalytic(scene, Vehicle3DState{Eigen::Vector3d::Zero(), theta0, 0.0}, o);
   if (keep) *keep = log;
   if (log.collided) return kCollision;
@@ -139,18 +142,23 @@ Outcome Fly(double theta0, double psi, double gain, bool distance_control, doubl
   return kOther;
 }
 
-void RegionOfAttraction(const std::string& path, double gain, bool distance_control, double d0) {
+void RegionOfAttraction(const std::string& path, double gain, bool distance_control, double d0,
+                        double band_half_width_rad = kPi / 2) {
   const int nt = 36, np = 17;
+  const std::string band =
+      band_half_width_rad < kPi / 2
+          ? fmt::format(", band {:.1f} deg", BandEdgeRad(SphereGrid(32, 16), band_half_width_rad) / kDeg)
+          : "";
   Plot p(760, 480, -180, 180, -85, 85,
          "closed loop, ideal flow: gain " + std::to_string(gain).substr(0, 4) + " /s, d0 " +
-             std::to_string(d0).substr(0, 3) + " m" + (distance_control ? ", distance control" : ", theta_r = 0/pi"),
+             std::to_string(d0).substr(0, 3) + " m" + (distance_control ? ", dist. control" : ", theta_r = 0/pi") + band,
          "initial heading theta0 (deg), 90 = at the plane", "tilt psi (deg)");
   int counts[4] = {0, 0, 0, 0};
   const cv::Scalar colours[4] = {{80, 170, 60}, {200, 120, 40}, {40, 40, 220}, {160, 160, 160}};
   for (int j = 0; j < np; ++j) {
     for (int i = 0; i < nt; ++i) {
       const double th = -180 + 360.0 * (i + 0.5) / nt, ps = -85 + 170.0 * (j + 0.5) / np;
-      const Outcome o = Fly(th * kDeg, ps * kDeg, gain, distance_control, d0);
+      const Outcome o = Fly(th * kDeg, ps * kDeg, gain, distance_control, d0, nullptr, band_half_width_rad);
       ++counts[o];
       const cv::Point a(p.Px(-180 + 360.0 * i / nt), p.Py(-85 + 170.0 * (j + 1) / np));
       const cv::Point b(p.Px(-180 + 360.0 * (i + 1) / nt), p.Py(-85 + 170.0 * j / np));
@@ -165,10 +173,75 @@ void RegionOfAttraction(const std::string& path, double gain, bool distance_cont
               counts[2], counts[3], nt * np);
 }
 
+// Section 7b's windowed law for the single plane (m = 2 I1/I3 - 1 of the window's edge):
+// dq/dtheta at theta_r (psi_r = psi) = pi cos^2 psi (m cos 2theta_r - (1 + m^2)), in
+// [-pi c^2 (1 + m + m^2), -pi c^2 (1 - m + m^2)]; the slope map, the wall-following and
+// retreat zeros, and the closed-loop region of attraction on the 32 x 16 grid.
+void WindowedAnalysis(const std::string& out) {
+  const SphereGrid g64(64, 32), g32(32, 16);
+  for (double half : {30.0, 45.0, 60.0, 90.0}) {
+    const double e64 = BandEdgeRad(g64, half * kDeg), e32 = BandEdgeRad(g32, half * kDeg);
+    const double m = BandShapeForEdge(e64).m, m32 = BandShapeForEdge(e32).m;
+    const double r = (1 - m + m * m) / (2 * m);
+    std::printf("band %2.0f deg: 64x32 edge %.3f deg m %.4f; slope at theta_r in [%.3f, %.3f] pi cos^2 psi "
+                "(wall following %.3f pi, full band 3 pi); shift diagonal max %.2f; retreat unstable zeros %.1f, %.1f deg "
+                "(basin of 3pi/2 %.1f deg wide); 32x16 edge %.3f deg m %.4f\n",
+                half, e64 / kDeg, m, -(1 + m + m * m), -(1 - m + m * m), -(1 - m + m * m), (m + 1) / (m - 1),
+                std::asin(r) / kDeg, 180 - std::asin(r) / kDeg, 180 + 2 * std::asin(r) / kDeg, e32 / kDeg, m32);
+  }
+  const double m45 = BandShapeForEdge(BandEdgeRad(g64, 45 * kDeg)).m;
+  HeatMap(out + "/paper3d-slope-band45.png",
+          "dq/dtheta at theta_r (psi_r = psi), 45 deg band, closed form: always < 0", "theta_r (deg)", "psi (deg)",
+          0, 360, -89, 89, 360, 178, -7 * kPi, 0, [m45](double tr, double ps) {
+            return kPi * std::pow(std::cos(ps * kDeg), 2) * (m45 * std::cos(2 * tr * kDeg) - (1 + m45 * m45));
+          });
+  // q(theta) for wall following and retreat: full band against the 45 deg window, the
+  // closed form (lines) and the sampled controller on 64 x 32 (circles).
+  {
+    Plot p(760, 480, 0, 360, -36, 36, "q(theta), psi = psi_r = 0, band 90 vs 45 deg: lines closed form, circles 64x32",
+           "theta (deg)", "q");
+    p.HLine(0, {120, 120, 120});
+    const cv::Scalar cs[4] = {{200, 80, 30}, {240, 170, 120}, {30, 30, 200}, {130, 130, 240}};
+    int k = 0;
+    for (double tr : {0.0, 270.0}) {
+      for (double half : {90.0, 45.0}) {
+        const double edge = BandEdgeRad(g64, half * kDeg), m = BandShapeForEdge(edge).m;
+        const std::vector<double> w = BandQuadratureWeights(g64, half * kDeg);
+        std::vector<double> xs, ys, xd, yd;
+        for (double t = 0; t <= 360; t += 1) {
+          const double th = t * kDeg, r = tr * kDeg;
+          xs.push_back(t);
+          ys.push_back(kPi * m * std::sin(2 * th) + kPi * ((1 + m * m) * std::sin(r - th) - m * std::sin(th + r)));
+        }
+        for (double t = 5; t < 360; t += 15) {
+          const SphereFlow f = PlaneSphereFlow(g64, PlaneNormal_S(t * kDeg, 0.0), 1.0, Eigen::Vector3d::UnitX());
+          xd.push_back(t);
+          yd.push_back(EvaluateReference3D(g64, ComputeKappa(f, w, edge), tr * kDeg, 0.0).q);
+        }
+        p.Line(xs, ys, cs[k]);
+        p.Dots(xd, yd, cs[k]);
+        char b[64];
+        std::snprintf(b, sizeof b, "theta_r %3.0f, band %2.0f deg", tr, half);
+        p.Legend(k, b, cs[k]);
+        ++k;
+      }
+    }
+    p.Save(out + "/paper3d-qcurves-band45.png");
+  }
+  RegionOfAttraction(out + "/paper3d-roa-band45-gain0.5.png", 0.5, true, 2.0, 45 * kDeg);
+  RegionOfAttraction(out + "/paper3d-roa-band30-gain0.5.png", 0.5, true, 2.0, 30 * kDeg);
+  RegionOfAttraction(out + "/paper3d-roa-band60-gain0.5.png", 0.5, true, 2.0, 60 * kDeg);
+  RegionOfAttraction(out + "/paper3d-roa-band45-gain0.05.png", 0.05, true, 2.0, 45 * kDeg);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string out = argc > 1 ? argv[1] : "docs/img";
+  if (argc > 2 && std::string(argv[2]) == "windows") {  // Section 7b's windowed analysis only
+    WindowedAnalysis(out);
+    return 0;
+  }
   // (1) Slope of q at theta_r, psi_r = psi: pi cos^2 psi (2 cos 2theta_r - 5).
   HeatMap(out + "/3d-slope.png", "dq/dtheta at theta = theta_r (psi_r = psi), closed form: always < 0",
           "theta_r (deg)", "psi (deg)", 0, 360, -89, 89, 360, 178, -7 * kPi, 0,
@@ -291,5 +364,6 @@ int main(int argc, char** argv) {
     }
     p.Save(out + "/3d-wall-terrain.png");
   }
+  WindowedAnalysis(out);
   return 0;
 }
