@@ -15,12 +15,13 @@ for d in sorted(p for p in root.iterdir() if (p / "summary.json").exists()):
     rows = list(csv.DictReader(open(d / "trajectory.csv")))
     late = [r for r in rows if float(r["t"]) >= 10.0]
     alt = [float(r["altitude"]) for r in late if math.isfinite(float(r["altitude"]))]
-    wall = [3.0 - abs(float(r["y"])) for r in late]
+    half = 6.0 if s["world"] == "canyon_wide" else 3.0  # docs/scripts/paper3d_canyon_wide.yaml
+    wall = [half - abs(float(r["y"])) for r in late]
     x = [float(r["x"]) for r in rows]
     txt = f"{d.name:34s} coll {s['collisions']}  flown {s['sim_time_s']:5.1f} s  min clearance {s['min_clearance_m']:.2f} m"
     if alt: txt += f"  altitude [{min(alt):.2f}, {max(alt):.2f}] mean {sum(alt)/len(alt):.2f} m"
-    if s["world"] == "canyon":
-        txt += f"  nearer wall [{min(wall):.2f}, {max(wall):.2f}] m  x {x[0]:.0f} -> {x[-1]:.0f} m"
+    if s["world"].startswith("canyon") and wall:
+        txt += f"  nearer wall [{min(wall):.2f}, {max(wall):.2f}] mean {sum(wall)/len(wall):.2f} m  x {x[0]:.0f} -> {x[-1]:.0f} m"
     print(txt)
 PY
 }

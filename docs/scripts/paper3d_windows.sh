@@ -11,25 +11,7 @@
 #        docs/scripts/paper3d_windows.sh --summary OUT
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-summary() {
-python3 - "$1" <<'PY'
-import csv, json, math, pathlib, sys
-root = pathlib.Path(sys.argv[1])
-for d in sorted(p for p in root.iterdir() if (p / "summary.json").exists()):
-    s = json.loads((d / "summary.json").read_text())
-    rows = list(csv.DictReader(open(d / "trajectory.csv")))
-    half = 6.0 if "wide" in d.name else 3.0  # the canyon's half-width (m)
-    late = [r for r in rows if float(r["t"]) >= 10.0]
-    alt = [float(r["altitude"]) for r in late if math.isfinite(float(r["altitude"]))]
-    wall = [half - abs(float(r["y"])) for r in late]
-    x = [float(r["x"]) for r in rows]
-    txt = f"{d.name:40s} coll {s['collisions']}  flown {s['sim_time_s']:5.1f} s  min clearance {s['min_clearance_m']:.2f} m"
-    if alt: txt += f"  altitude [{min(alt):.2f}, {max(alt):.2f}] mean {sum(alt)/len(alt):.2f} m"
-    if wall: txt += f"  nearer wall [{min(wall):.2f}, {max(wall):.2f}] mean {sum(wall)/len(wall):.2f} m"
-    txt += f"  x {x[0]:.0f} -> {x[-1]:.0f} m"
-    print(txt)
-PY
-}
+summary() { docs/scripts/paper3d_flights.sh --summary "$1"; }  # one summary for both scripts
 if [[ "${1:-}" == "--summary" ]]; then summary "$2"; exit 0; fi
 exe=${1:-build}/bin/wallflow
 out=${2:-runs/paper3d-windows}
@@ -39,26 +21,22 @@ run() {  # name, then sim options
   [[ -f "$out/$name/summary.json" ]] && return 0  # done in an earlier, interrupted call
   nice "$exe" sim --controller 3d --duration 60s --seed 11 --no-progress --out "$out/$name" "$@" > /dev/null
 }
-for sensor in ideal rendered; do
-  for bands in 45/30 90/90; do
-    b="--wall-band ${bands%/*}deg --ground-band ${bands#*/}deg"
-    tag=${bands/\//-}
-    for d in 0.7 1.5; do
-      run "canyon-d$d-$sensor-$tag" --world canyon --sensor "$sensor" --distance "$d" --altitude "$d" $b
-    done
-    run "canyon-wide-$sensor-$tag" --world docs/scripts/paper3d_canyon_wide.yaml --laws both --sensor "$sensor" $b
+pair() {  # sensor, "wall/ground" bands: d = 0.7 and 1.5 m in the canyon, 1 m in the 12 m canyon
+  local sensor=$1 bands=$2 d
+  local b="--wall-band ${bands%/*}deg --ground-band ${bands#*/}deg" tag=${bands/\//-}
+  for d in 0.7 1.5; do
+    run "canyon-d$d-$sensor-$tag" --world canyon --sensor "$sensor" --distance "$d" --altitude "$d" $b
   done
+  run "canyon-wide-$sensor-$tag" --world docs/scripts/paper3d_canyon_wide.yaml --laws both --sensor "$sensor" $b
+}
+for sensor in ideal rendered; do
+  for bands in 45/30 90/90; do pair "$sensor" "$bands"; done
 done
 # Neighbouring window pairs (is another pair better everywhere?): 30/30, 60/30, 45/45.
 for sensor in ideal rendered; do
   for bands in 30/30 60/30 45/45; do
     [[ $sensor == rendered && $bands == 45/45 ]] && continue
-    b="--wall-band ${bands%/*}deg --ground-band ${bands#*/}deg"
-    tag=${bands/\//-}
-    for d in 0.7 1.5; do
-      run "canyon-d$d-$sensor-$tag" --world canyon --sensor "$sensor" --distance "$d" --altitude "$d" $b
-    done
-    run "canyon-wide-$sensor-$tag" --world docs/scripts/paper3d_canyon_wide.yaml --laws both --sensor "$sensor" $b
+    pair "$sensor" "$bands"
   done
 done
 summary "$out"
