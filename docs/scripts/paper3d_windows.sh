@@ -21,13 +21,15 @@ run() {  # name, then sim options
   [[ -f "$out/$name/summary.json" ]] && return 0  # done in an earlier, interrupted call
   nice "$exe" sim --controller 3d --duration 60s --seed 11 --no-progress --out "$out/$name" "$@" > /dev/null
 }
-pair() {  # sensor, "wall/ground" bands: d = 0.7 and 1.5 m in the canyon, 1 m in the 12 m canyon
-  local sensor=$1 bands=$2 d
-  local b="--wall-band ${bands%/*}deg --ground-band ${bands#*/}deg" tag=${bands/\//-}
+pair() {  # sensor, "wall/ground" bands[, name suffix, extra options]: d = 0.7 and 1.5 m in
+          # the canyon, 1 m in the 12 m canyon
+  local sensor=$1 bands=$2 suffix=${3:-} d
+  shift 2; [[ $# -gt 0 ]] && shift
+  local b="--wall-band ${bands%/*}deg --ground-band ${bands#*/}deg" tag=${bands/\//-}$suffix
   for d in 0.7 1.5; do
-    run "canyon-d$d-$sensor-$tag" --world canyon --sensor "$sensor" --distance "$d" --altitude "$d" $b
+    run "canyon-d$d-$sensor-$tag" --world canyon --sensor "$sensor" --distance "$d" --altitude "$d" $b "$@"
   done
-  run "canyon-wide-$sensor-$tag" --world docs/scripts/paper3d_canyon_wide.yaml --laws both --sensor "$sensor" $b
+  run "canyon-wide-$sensor-$tag" --world docs/scripts/paper3d_canyon_wide.yaml --laws both --sensor "$sensor" $b "$@"
 }
 for sensor in ideal rendered; do
   for bands in 45/30 90/90; do pair "$sensor" "$bands"; done
@@ -39,4 +41,6 @@ for sensor in ideal rendered; do
     pair "$sensor" "$bands"
   done
 done
+# With 11.6 % flow noise (the paper's noisy 2D run), rendered, the default and 30/30.
+for bands in 45/30 30/30; do pair rendered "$bands" -noise --flow-noise-rel 0.116; done
 summary "$out"
