@@ -43,6 +43,19 @@ Flight FlyRun(const worlds::World& world, const SimConfig& c) {
   return f;
 }
 
+// Flies `fixed` and `before` through the world `fixed` names: the fix keeps more than
+// margin_m from every wall (the scene's clearance, ground truth) and the loop before
+// it reproduces the contact the fix was made for, so the test is not vacuous.
+void ExpectFixPassesWhereBeforeTouched(const SimConfig& fixed, const SimConfig& before,
+                                       double margin_m) {
+  const worlds::World world = worlds::MakeBuiltinWorld(fixed.world);
+  const Flight f = FlyRun(world, fixed);
+  EXPECT_EQ(f.collisions, 0);
+  EXPECT_GT(f.min_clearance_m, margin_m);
+  const Flight b = FlyRun(world, before);
+  EXPECT_GE(b.collisions, 1) << "the loop before should reproduce the contact";
+}
+
 TEST(ClosedLoopRendered, CorridorClearanceStaysWithinTheTwoWallBounds) {
   // The corridor is 2.5 m wide; with d = 1 m the paper's law in two walls
   // settles where the mu of both walls matches mu_r (closed form below; the
@@ -198,24 +211,14 @@ TEST(ClosedLoopRendered, TheFollowedWallGoingTexturelessIsNotMistakenForTheFarWa
   // The reference is the scene's clearance (ground truth), not the program's
   // output; kMargin_m is far below the 0.6-0.7 m the fixed loop keeps here.
   constexpr double kMargin_m = 0.35;
-  const worlds::World world = worlds::MakeBuiltinWorld("gaps");
-  for (bool fixed : {true, false}) {
-    SimConfig c = RenderedConfig("gaps", 14.0);
-    if (!fixed) {
-      c.antipode = "one-sided";
-      c.limit_mu_drop = false;
-      c.lambda_on_regulated_mu = false;
-      c.far_fit_ratio = 0.0;
-      c.side_hold_coverage = 0.0;
-    }
-    const Flight f = FlyRun(world, c);
-    if (fixed) {
-      EXPECT_EQ(f.collisions, 0);
-      EXPECT_GT(f.min_clearance_m, kMargin_m);
-    } else {
-      EXPECT_GE(f.collisions, 1) << "the old policy should reproduce the contact";
-    }
-  }
+  const SimConfig fixed = RenderedConfig("gaps", 14.0);
+  SimConfig before = fixed;
+  before.antipode = "one-sided";
+  before.limit_mu_drop = false;
+  before.lambda_on_regulated_mu = false;
+  before.far_fit_ratio = 0.0;
+  before.side_hold_coverage = 0.0;
+  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
 }
 
 TEST(ClosedLoopRendered, AntipodePolicyNamesResolveAndBadOnesAreRejected) {
@@ -246,25 +249,15 @@ TEST(ClosedLoopRendered, TheWestSectionBeforeTheNorthWestCornerIsPassed) {
   // mu, the far-wall test and the side hold it turns right at the corner. Reference:
   // the scene's clearance (ground truth); kMargin_m is far below the 0.8 m it keeps.
   constexpr double kMargin_m = 0.35;
-  const worlds::World world = worlds::MakeBuiltinWorld("gaps");
-  for (bool fixed : {true, false}) {
-    SimConfig c = RenderedConfig("gaps", 40.0);
-    c.seed = 9;
-    c.image_noise_grey_levels = 2.0;
-    c.gyro_noise_rad_per_s = 0.005;
-    if (!fixed) {
-      c.lambda_on_regulated_mu = false;
-      c.far_fit_ratio = 0.0;
-      c.side_hold_coverage = 0.0;
-    }
-    const Flight f = FlyRun(world, c);
-    if (fixed) {
-      EXPECT_EQ(f.collisions, 0);
-      EXPECT_GT(f.min_clearance_m, kMargin_m);
-    } else {
-      EXPECT_GE(f.collisions, 1) << "the loop before should reproduce the contact";
-    }
-  }
+  SimConfig fixed = RenderedConfig("gaps", 40.0);
+  fixed.seed = 9;
+  fixed.image_noise_grey_levels = 2.0;
+  fixed.gyro_noise_rad_per_s = 0.005;
+  SimConfig before = fixed;
+  before.lambda_on_regulated_mu = false;
+  before.far_fit_ratio = 0.0;
+  before.side_hold_coverage = 0.0;
+  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
 }
 
 }  // namespace wallflow::loop
