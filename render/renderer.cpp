@@ -462,11 +462,10 @@ WALLFLOW_AVX2 inline void GatherPairs(const float* texels, __m256i at, __m256* f
   *second = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(a, b, 0xDD)), 0xD8));
 }
 
-/// GreyBilinear at per-lane level l.
-WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i l, __m256 s, __m256 t) {
-  const __m256i w = Lookup16(g.width, l);
-  const __m256i h = Lookup16(g.height, l);
-  const __m256i offset = Lookup16(g.offset, l);
+/// GreyBilinear for 8 lanes at per-lane levels, given those levels' width w,
+/// height h and offset into g.texels.
+WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i w, __m256i h, __m256i offset, __m256 s,
+                                          __m256 t) {
   __m256i x0, x1, y0, y1;
   __m256 ax, ay;
   WrapPair8(s, w, &x0, &x1, &ax);
@@ -485,7 +484,21 @@ WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i l, __m256
   return _mm256_add_ps(top, _mm256_mul_ps(ay, _mm256_sub_ps(bottom, top)));
 }
 
-/// MipTexture::SampleGrey for 8 lanes.
+/// GreyBilinear8 at per-lane level l: the level tables looked up by permutes,
+/// or broadcast when all 8 lanes are at one level (the common case: a group's
+/// footprints rarely straddle a power of two). The same bits either way.
+WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i l, __m256 s, __m256 t) {
+  const int l_first = _mm256_cvtsi256_si32(l);
+  if (_mm256_movemask_epi8(_mm256_cmpeq_epi32(l, _mm256_set1_epi32(l_first))) == -1) {
+    return GreyBilinear8(g, _mm256_set1_epi32(g.width[l_first]), _mm256_set1_epi32(g.height[l_first]),
+                         _mm256_set1_epi32(g.offset[l_first]), s, t);
+  }
+  return GreyBilinear8(g, Lookup16(g.width, l), Lookup16(g.height, l), Lookup16(g.offset, l), s, t);
+}
+
+/// MipTexture::SampleGrey for 8 lanes. The second level is skipped when no
+/// lane needs it (every lane's fraction 0, e.g. magnified, or at the last
+/// level): a + 0 x (b - a) is a, so the bits are those of the full blend.
 WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const PaddedGrey& g, __m256 s, __m256 t, __m256 fp) {
   const int last = g.num_levels - 1;
   // FastLog2: exponent plus mantissa fraction, from the bits.
@@ -500,6 +513,10 @@ WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const PaddedGrey& g, __m256 s, __m256
   const __m256 frac = _mm256_sub_ps(lod, _mm256_cvtepi32_ps(l0));
   const __m256i l1 = _mm256_min_epi32(_mm256_add_epi32(l0, _mm256_set1_epi32(1)), _mm256_set1_epi32(last));
   const __m256 a = GreyBilinear8(g, l0, s, t);
+  // A lane needs level l1 if its fraction is not 0 and l1 is not l0 (else b = a).
+  const __m256 needs_l1 = _mm256_andnot_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(l0, l1)),
+                                           _mm256_cmp_ps(frac, _mm256_setzero_ps(), _CMP_NEQ_UQ));
+  if (_mm256_movemask_ps(needs_l1) == 0) return a;
   const __m256 b = GreyBilinear8(g, l1, s, t);
   return _mm256_add_ps(a, _mm256_mul_ps(frac, _mm256_sub_ps(b, a)));
 }
@@ -515,96 +532,188 @@ WALLFLOW_AVX2 inline void Pick(bool first, __m256 mask, float x, __m256& v) {
   v = first ? _mm256_set1_ps(x) : _mm256_blendv_ps(v, _mm256_set1_ps(x), mask);
 }
 
-WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const PaddedGrey* grey_levels,
-                                   const unsigned* index, const HitPacket16& hits, const RayPacket16& rays,
-                                   const float* pixel_angle, float filter, std::uint8_t sky, PacketBytes& out) {
-  for (int j = 0; j < 16; j += 8) {
-    const __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(index + j));
-    // The record fields per lane: broadcast each distinct record, blend.
-    __m256 s0, t0, ds1, dt1, ds2, dt2, nx, ny, nz, lambert, texels, ab, ag, ar;
-    __m256i grey_id, textured;
-    {
-      unsigned todo = 0xFFu;
-      bool first = true;
-      while (todo != 0) {
-        const unsigned r = index[j + __builtin_ctz(todo)];
-        const ShadingRecord& rec = records[r];
-        const __m256i same = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(static_cast<int>(r)));
-        const __m256 mask = _mm256_castsi256_ps(same);
-        Pick(first, mask, rec.s0, s0);
-        Pick(first, mask, rec.t0, t0);
-        Pick(first, mask, rec.ds1, ds1);
-        Pick(first, mask, rec.dt1, dt1);
-        Pick(first, mask, rec.ds2, ds2);
-        Pick(first, mask, rec.dt2, dt2);
-        Pick(first, mask, rec.n_x, nx);
-        Pick(first, mask, rec.n_y, ny);
-        Pick(first, mask, rec.n_z, nz);
-        Pick(first, mask, rec.lambert, lambert);
-        Pick(first, mask, rec.texels_per_m, texels);
-        Pick(first, mask, rec.albedo_b, ab);
-        Pick(first, mask, rec.albedo_g, ag);
-        Pick(first, mask, rec.albedo_r, ar);
-        const __m256i g = _mm256_set1_epi32(rec.grey), tx = _mm256_set1_epi32(rec.textured);
-        grey_id = first ? g : _mm256_blendv_epi8(grey_id, g, same);
-        textured = first ? tx : _mm256_blendv_epi8(textured, tx, same);
-        first = false;
-        todo &= ~static_cast<unsigned>(_mm256_movemask_ps(mask));
-      }
-    }
-    const __m256i mesh = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh + j));
-    const __m256 miss = _mm256_castsi256_ps(_mm256_cmpeq_epi32(mesh, _mm256_set1_epi32(-1)));
-    const __m256 b1 = _mm256_andnot_ps(miss, _mm256_load_ps(hits.bary_u + j));
-    const __m256 b2 = _mm256_andnot_ps(miss, _mm256_load_ps(hits.bary_v + j));
-    const __m256 s = _mm256_add_ps(_mm256_add_ps(s0, _mm256_mul_ps(b1, ds1)), _mm256_mul_ps(b2, ds2));
-    const __m256 t = _mm256_add_ps(_mm256_add_ps(t0, _mm256_mul_ps(b1, dt1)), _mm256_mul_ps(b2, dt2));
-    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, _mm256_load_ps(rays.dir_x + j)),
-                                                   _mm256_mul_ps(ny, _mm256_load_ps(rays.dir_y + j))),
-                                     _mm256_mul_ps(nz, _mm256_load_ps(rays.dir_z + j)));
-    const __m256 abs_dot = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), dot);
-    const __m256 cos_inc = _mm256_max_ps(abs_dot, _mm256_set1_ps(kMinCosIncidence));
-    const __m256 range = _mm256_andnot_ps(miss, _mm256_load_ps(hits.range_m + j));
-    const __m256 fp = _mm256_mul_ps(
-        _mm256_set1_ps(filter),
-        _mm256_mul_ps(_mm256_div_ps(_mm256_mul_ps(range, _mm256_loadu_ps(pixel_angle + j)), cos_inc), texels));
-    __m256 sample = _mm256_set1_ps(1.0f);
-    {
-      alignas(32) int ids[8];
-      _mm256_store_si256(reinterpret_cast<__m256i*>(ids), grey_id);
-      unsigned todo = static_cast<unsigned>(
-          _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(grey_id, _mm256_setzero_si256()))));
-      while (todo != 0) {
-        const int id = ids[__builtin_ctz(todo)];
-        const __m256 mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(grey_id, _mm256_set1_epi32(id)));
-        sample = _mm256_blendv_ps(sample, GreyTrilinear8(grey_levels[id], s, t, fp), mine);
-        todo &= ~static_cast<unsigned>(_mm256_movemask_ps(mine));
-      }
-    }
-    const __m256 shade = _mm256_mul_ps(sample, lambert);
-    const __m256 c0 = _mm256_mul_ps(ab, shade), c1 = _mm256_mul_ps(ag, shade), c2 = _mm256_mul_ps(ar, shade);
-    const __m256 luma = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(0.114f), c0),
-                                                    _mm256_mul_ps(_mm256_set1_ps(0.587f), c1)),
-                                      _mm256_mul_ps(_mm256_set1_ps(0.299f), c2));
-    const __m256i g = _mm256_blendv_epi8(ToByte8(luma), _mm256_set1_epi32(sky), _mm256_castps_si256(miss));
-    alignas(32) int b[8], gr[8], r[8], gy[8], tx[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(b), ToByte8(c0));
-    _mm256_store_si256(reinterpret_cast<__m256i*>(gr), ToByte8(c1));
-    _mm256_store_si256(reinterpret_cast<__m256i*>(r), ToByte8(c2));
-    _mm256_store_si256(reinterpret_cast<__m256i*>(gy), g);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(tx), textured);
+/// One 8-lane group's bytes, as 32-bit integers per lane.
+struct GroupBytes {
+  __m256i b, g, r, grey, textured;
+};
+
+/// Shades lanes [j, j + 8) of a packet that are not all misses: records, texture
+/// coordinates, footprint, sample, colour, bytes (ShadePacket's operations).
+WALLFLOW_AVX2 inline GroupBytes ShadeGroup8(const ShadingRecord* records, const PaddedGrey* grey_levels,
+                                            const unsigned* first_record, unsigned sky_record,
+                                            const HitPacket16& hits, const RayPacket16& rays,
+                                            const float* pixel_angle, float filter, std::uint8_t sky, int j) {
+  const __m256i mesh = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh + j));
+  const __m256i miss_i = _mm256_cmpeq_epi32(mesh, _mm256_set1_epi32(-1));
+  const __m256 miss = _mm256_castsi256_ps(miss_i);
+  const unsigned miss_bits = static_cast<unsigned>(_mm256_movemask_ps(miss));
+  // Each lane's record: its triangle's, or the sky record for a miss. Nearly
+  // always the hits share one mesh (a wall): one vector add.
+  alignas(32) unsigned index[8];
+  const unsigned m_first = hits.mesh[j + __builtin_ctz(~miss_bits & 0xFFu)];
+  const unsigned same_mesh = static_cast<unsigned>(
+      _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(mesh, _mm256_set1_epi32(static_cast<int>(m_first))))));
+  __m256i idx;
+  if ((same_mesh | miss_bits) == 0xFFu) {
+    const __m256i tri = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.triangle + j));
+    idx = _mm256_blendv_epi8(_mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(first_record[m_first])), tri),
+                             _mm256_set1_epi32(static_cast<int>(sky_record)), miss_i);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(index), idx);
+  } else {
     for (int k = 0; k < 8; ++k) {
-      out.bgr[3 * (j + k)] = static_cast<std::uint8_t>(b[k]);
-      out.bgr[3 * (j + k) + 1] = static_cast<std::uint8_t>(gr[k]);
-      out.bgr[3 * (j + k) + 2] = static_cast<std::uint8_t>(r[k]);
-      out.grey[j + k] = static_cast<std::uint8_t>(gy[k]);
-      out.textured[j + k] = static_cast<std::uint8_t>(tx[k]);
+      const unsigned m = hits.mesh[j + k];
+      index[k] = m != HitPacket16::kNoHit ? first_record[m] + hits.triangle[j + k] : sky_record;
+    }
+    idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(index));
+  }
+  // The record fields per lane: broadcast each distinct record, blend.
+  __m256 s0, t0, ds1, dt1, ds2, dt2, nx, ny, nz, lambert, texels, ab, ag, ar;
+  __m256i grey_id, textured;
+  {
+    unsigned todo = 0xFFu;
+    bool first = true;
+    while (todo != 0) {
+      const unsigned r = index[__builtin_ctz(todo)];
+      const ShadingRecord& rec = records[r];
+      const __m256i same = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(static_cast<int>(r)));
+      const __m256 mask = _mm256_castsi256_ps(same);
+      Pick(first, mask, rec.s0, s0);
+      Pick(first, mask, rec.t0, t0);
+      Pick(first, mask, rec.ds1, ds1);
+      Pick(first, mask, rec.dt1, dt1);
+      Pick(first, mask, rec.ds2, ds2);
+      Pick(first, mask, rec.dt2, dt2);
+      Pick(first, mask, rec.n_x, nx);
+      Pick(first, mask, rec.n_y, ny);
+      Pick(first, mask, rec.n_z, nz);
+      Pick(first, mask, rec.lambert, lambert);
+      Pick(first, mask, rec.texels_per_m, texels);
+      Pick(first, mask, rec.albedo_b, ab);
+      Pick(first, mask, rec.albedo_g, ag);
+      Pick(first, mask, rec.albedo_r, ar);
+      const __m256i g = _mm256_set1_epi32(rec.grey), tx = _mm256_set1_epi32(rec.textured);
+      grey_id = first ? g : _mm256_blendv_epi8(grey_id, g, same);
+      textured = first ? tx : _mm256_blendv_epi8(textured, tx, same);
+      first = false;
+      todo &= ~static_cast<unsigned>(_mm256_movemask_ps(mask));
     }
   }
+  const __m256 b1 = _mm256_andnot_ps(miss, _mm256_load_ps(hits.bary_u + j));
+  const __m256 b2 = _mm256_andnot_ps(miss, _mm256_load_ps(hits.bary_v + j));
+  const __m256 s = _mm256_add_ps(_mm256_add_ps(s0, _mm256_mul_ps(b1, ds1)), _mm256_mul_ps(b2, ds2));
+  const __m256 t = _mm256_add_ps(_mm256_add_ps(t0, _mm256_mul_ps(b1, dt1)), _mm256_mul_ps(b2, dt2));
+  const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, _mm256_load_ps(rays.dir_x + j)),
+                                                 _mm256_mul_ps(ny, _mm256_load_ps(rays.dir_y + j))),
+                                   _mm256_mul_ps(nz, _mm256_load_ps(rays.dir_z + j)));
+  const __m256 abs_dot = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), dot);
+  const __m256 cos_inc = _mm256_max_ps(abs_dot, _mm256_set1_ps(kMinCosIncidence));
+  const __m256 range = _mm256_andnot_ps(miss, _mm256_load_ps(hits.range_m + j));
+  const __m256 fp = _mm256_mul_ps(
+      _mm256_set1_ps(filter),
+      _mm256_mul_ps(_mm256_div_ps(_mm256_mul_ps(range, _mm256_loadu_ps(pixel_angle + j)), cos_inc), texels));
+  __m256 sample = _mm256_set1_ps(1.0f);
+  {
+    alignas(32) int ids[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ids), grey_id);
+    unsigned todo = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(grey_id, _mm256_setzero_si256()))));
+    while (todo != 0) {
+      const int id = ids[__builtin_ctz(todo)];
+      const __m256 mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(grey_id, _mm256_set1_epi32(id)));
+      sample = _mm256_blendv_ps(sample, GreyTrilinear8(grey_levels[id], s, t, fp), mine);
+      todo &= ~static_cast<unsigned>(_mm256_movemask_ps(mine));
+    }
+  }
+  const __m256 shade = _mm256_mul_ps(sample, lambert);
+  const __m256 c0 = _mm256_mul_ps(ab, shade), c1 = _mm256_mul_ps(ag, shade), c2 = _mm256_mul_ps(ar, shade);
+  const __m256 luma = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(0.114f), c0),
+                                                  _mm256_mul_ps(_mm256_set1_ps(0.587f), c1)),
+                                    _mm256_mul_ps(_mm256_set1_ps(0.299f), c2));
+  const __m256i g = _mm256_blendv_epi8(ToByte8(luma), _mm256_set1_epi32(sky), _mm256_castps_si256(miss));
+  return {ToByte8(c0), ToByte8(c1), ToByte8(c2), g, textured};
+}
+
+/// 16 lanes' bytes from two groups' 32-bit values (each in [0, 255]), in lane order.
+WALLFLOW_AVX2 inline __m128i Bytes16(__m256i lo, __m256i hi) {
+  // Per 128-bit half: lo 0-3, hi 0-3 | lo 4-7, hi 4-7 as 16 bits, then as bytes;
+  // the 32-bit interleave of the halves puts lo 0-7, hi 0-7 in order.
+  const __m256i p16 = _mm256_packus_epi32(lo, hi);
+  const __m256i p8 = _mm256_packus_epi16(p16, p16);
+  return _mm_unpacklo_epi32(_mm256_castsi256_si128(p8), _mm256_extracti128_si256(p8, 1));
+}
+
+/// pshufb masks interleaving 16 B, 16 G and 16 R bytes into 48 BGR bytes:
+/// mask[part][channel][i] picks lane p / 3 for output byte p = 16 part + i
+/// where p % 3 is the channel, else 0x80 (zero).
+struct BgrShuffle {
+  alignas(16) std::int8_t mask[3][3][16];
+};
+constexpr BgrShuffle MakeBgrShuffle() {
+  BgrShuffle s{};
+  for (int part = 0; part < 3; ++part) {
+    for (int channel = 0; channel < 3; ++channel) {
+      for (int i = 0; i < 16; ++i) {
+        const int p = 16 * part + i;
+        s.mask[part][channel][i] = static_cast<std::int8_t>(p % 3 == channel ? p / 3 : 0x80);
+      }
+    }
+  }
+  return s;
+}
+constexpr BgrShuffle kBgrShuffle = MakeBgrShuffle();
+
+/// Writes 16 lanes' B, G, R as 48 interleaved bytes.
+WALLFLOW_AVX2 inline void StoreBgr48(__m128i b, __m128i g, __m128i r, std::uint8_t* out) {
+  for (int part = 0; part < 3; ++part) {
+    const __m128i* m = reinterpret_cast<const __m128i*>(kBgrShuffle.mask[part]);
+    const __m128i v = _mm_or_si128(_mm_or_si128(_mm_shuffle_epi8(b, _mm_load_si128(m)),
+                                                _mm_shuffle_epi8(g, _mm_load_si128(m + 1))),
+                                   _mm_shuffle_epi8(r, _mm_load_si128(m + 2)));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 16 * part), v);
+  }
+}
+
+/// ShadePacket for AVX2: the records from the hits (first_record[mesh] +
+/// triangle, sky_record for a miss), the 16 lanes' bytes written to bgr[0, 48),
+/// grey[0, 16) and textured[0, 16) (an output row's run, or staging). A group
+/// of 8 misses is the sky's constant bytes (ShadePacket's values for the sky
+/// record: sky grey x sample 1 x Lambert 1), a packet of 16 four stores.
+WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const PaddedGrey* grey_levels,
+                                   const unsigned* first_record, unsigned sky_record, const HitPacket16& hits,
+                                   const RayPacket16& rays, const float* pixel_angle, float filter,
+                                   std::uint8_t sky, std::uint8_t* bgr, std::uint8_t* grey,
+                                   std::uint8_t* textured) {
+  const __m256i no_hit = _mm256_set1_epi32(-1);
+  const __m256i mesh_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh));
+  const __m256i mesh_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh + 8));
+  const bool sky_lo = _mm256_movemask_epi8(_mm256_cmpeq_epi32(mesh_lo, no_hit)) == -1;
+  const bool sky_hi = _mm256_movemask_epi8(_mm256_cmpeq_epi32(mesh_hi, no_hit)) == -1;
+  if (sky_lo && sky_hi) {
+    const __m128i v = _mm_set1_epi8(static_cast<char>(sky));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bgr), v);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bgr + 16), v);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(bgr + 32), v);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(grey), v);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(textured), _mm_setzero_si128());
+    return;
+  }
+  const __m256i sky8 = _mm256_set1_epi32(sky);
+  const GroupBytes sky_group{sky8, sky8, sky8, sky8, _mm256_setzero_si256()};
+  const GroupBytes lo = sky_lo ? sky_group
+                               : ShadeGroup8(records, grey_levels, first_record, sky_record, hits, rays,
+                                             pixel_angle, filter, sky, 0);
+  const GroupBytes hi = sky_hi ? sky_group
+                               : ShadeGroup8(records, grey_levels, first_record, sky_record, hits, rays,
+                                             pixel_angle, filter, sky, 8);
+  StoreBgr48(Bytes16(lo.b, hi.b), Bytes16(lo.g, hi.g), Bytes16(lo.r, hi.r), bgr);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(grey), Bytes16(lo.grey, hi.grey));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(textured), Bytes16(lo.textured, hi.textured));
 }
 #else
 using simd::CpuHasAvx2;
-void ShadePacketAvx2(const ShadingRecord*, const PaddedGrey*, const unsigned*, const HitPacket16&,
-                     const RayPacket16&, const float*, float, std::uint8_t, PacketBytes&) {
+void ShadePacketAvx2(const ShadingRecord*, const PaddedGrey*, const unsigned*, unsigned, const HitPacket16&,
+                     const RayPacket16&, const float*, float, std::uint8_t, std::uint8_t*, std::uint8_t*,
+                     std::uint8_t*) {
   throw std::logic_error("render: AVX2 shading on a CPU without it");
 }
 #endif
@@ -646,28 +755,39 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
 
   TraceTiles(*scene_, *rays_, X_WB, [&](const int* pixels, int n, const RayPacket16& rays,
                                         const HitPacket16& hits, const float* pixel_angle) {
+    const int first = pixels[0];
+    const bool run = pixels[n - 1] - first == n - 1;  // n consecutive pixels (tile_pixels ascend).
     // Each lane's shading record: its triangle's, or the sky record for a miss
-    // or a masked-off lane (lanes >= n are misses).
+    // or a masked-off lane (lanes >= n are misses). The AVX2 kernel finds them
+    // itself; colour images need the portable kernel.
     alignas(64) unsigned index[16];
     bool any_image = false;
-    for (int k = 0; k < 16; ++k) {
-      const unsigned m = hits.mesh[k];
-      const bool hit = m != HitPacket16::kNoHit;
-      index[k] = hit ? first_record[hit ? m : 0] + hits.triangle[k] : sky_record;
-    }
-    if (has_images) {
-      for (int k = 0; k < 16; ++k) any_image |= records[index[k]].image != 0;
+    if (has_images || !avx2) {
+      for (int k = 0; k < 16; ++k) {
+        const unsigned m = hits.mesh[k];
+        const bool hit = m != HitPacket16::kNoHit;
+        index[k] = hit ? first_record[hit ? m : 0] + hits.triangle[k] : sky_record;
+      }
+      if (has_images) {
+        for (int k = 0; k < 16; ++k) any_image |= records[index[k]].image != 0;
+      }
     }
     PacketBytes out;
     if (avx2 && !any_image) {
-      ShadePacketAvx2(records, sh.grey_padded.data(), index, hits, rays, pixel_angle, filter, sky, out);
+      if (run && n == 16) {
+        // Straight into the output rows.
+        ShadePacketAvx2(records, sh.grey_padded.data(), first_record, sky_record, hits, rays, pixel_angle,
+                        filter, sky, bgr + 3 * static_cast<std::size_t>(first), grey + first, textured + first);
+        std::memcpy(depth + first, hits.range_m, sizeof(float) * 16);
+        return;
+      }
+      ShadePacketAvx2(records, sh.grey_padded.data(), first_record, sky_record, hits, rays, pixel_angle,
+                      filter, sky, out.bgr, out.grey, out.textured);
     } else {
       ShadePacket(records, sh.grey_textures.data(), sh.image_textures.data(), index, hits, rays,
                   pixel_angle, filter, sky, out);
     }
-    const int first = pixels[0];
-    if (pixels[n - 1] - first == n - 1) {
-      // A run of n consecutive pixels (tile_pixels ascend): contiguous writes.
+    if (run) {
       std::memcpy(depth + first, hits.range_m, sizeof(float) * n);
       std::memcpy(bgr + 3 * static_cast<std::size_t>(first), out.bgr, 3 * static_cast<std::size_t>(n));
       std::memcpy(grey + first, out.grey, n);

@@ -227,11 +227,14 @@ TEST(Renderer, IdenticalBitsAcrossThreadCounts) {
 }
 
 // The AVX2 shading kernel is a transcription of the portable one (same
-// operations, same order, no FMA), so the images must agree bit for bit: every
-// lane kind in one view (two procedural tiles, a flat wall, an image texture,
-// sky through an open ceiling, triangle edges inside packets), with and without
-// footprint filtering, on a panorama (whole 16-pixel rows) and a fisheye
-// (ragged packets at the image circle). On a CPU without AVX2 both renders take
+// operations, same order, no FMA; its shortcuts skip only work whose result is
+// known), so the images must agree bit for bit: every lane kind in one view
+// (two procedural tiles, a flat wall, an image texture, sky through an open
+// ceiling: groups of 8 misses, which the kernel writes as constants, and groups
+// mixing sky and wall; triangle edges inside packets; magnified and minified
+// footprints), with and without footprint filtering, on a panorama (whole
+// 16-pixel rows, written straight into the images) and a fisheye (ragged
+// packets at the image circle, staged). On a CPU without AVX2 both renders take
 // the portable path and the test shows nothing.
 TEST(Renderer, SimdKernelMatchesPortable) {
   std::vector<Mesh> meshes = BoxMeshes({-4, -3, 0}, {5, 3, 3}, 0);
@@ -249,25 +252,35 @@ TEST(Renderer, SimdKernelMatchesPortable) {
   }
   image.texture = std::make_shared<const cv::Mat>(checker);
   const Scene scene(meshes, {Procedural(3, 0.3), Procedural(7, 0.1), flat, image});
+  // The second pose is 0.1 m from the x = 5 wall (feature 0.3 m: 213 texels
+  // per metre): on a 256-wide panorama (0.0245 rad pixels) a footprint is
+  // under one texel within 0.19 m, so the nearest patch is magnified (level 0
+  // only), ringed by groups whose lanes straddle levels.
+  const std::vector<Eigen::Vector3d> positions = {{0.2, 0.1, 1.2}, {4.9, 0.1, 1.2}};
   for (const std::string spec : {"equirect:256x128", "fisheye:96x96:200:equisolid"}) {
     for (const bool filter : {true, false}) {
-      RenderOptions simd, portable;
-      simd.filter_textures = portable.filter_textures = filter;
-      portable.simd = false;
-      const vision::CameraRig rig{vision::CameraModel::Parse(spec)};
-      const Renderer a(scene, rig, simd), b(scene, rig, portable);
-      const Eigen::Isometry3d X_WB = BodyPose({0.2, 0.1, 1.2}, 0.7, 0.05, 0.02);
-      const RenderedFrame fa = a.Render(X_WB), fb = b.Render(X_WB);
-      const std::string what = spec + (filter ? " filtered" : " unfiltered");
-      EXPECT_EQ(cv::norm(fa.bgr, fb.bgr, cv::NORM_INF), 0.0) << what;
-      EXPECT_EQ(cv::norm(fa.grey, fb.grey, cv::NORM_INF), 0.0) << what;
-      EXPECT_EQ(std::memcmp(fa.depth_m.data, fb.depth_m.data, fa.depth_m.total() * 4), 0) << what;
-      EXPECT_EQ(cv::norm(fa.textured, fb.textured, cv::NORM_INF), 0.0) << what;
-      // The view really holds every kind of lane.
-      double lo, hi;
-      cv::minMaxLoc(fa.grey, &lo, &hi);
-      EXPECT_GT(hi - lo, 100.0) << what;
-      EXPECT_GT(cv::countNonZero(fa.depth_m == std::numeric_limits<float>::infinity()), 0) << what;
+      for (const Eigen::Vector3d& p_WB : positions) {
+        RenderOptions simd, portable;
+        simd.filter_textures = portable.filter_textures = filter;
+        portable.simd = false;
+        const vision::CameraRig rig{vision::CameraModel::Parse(spec)};
+        const Renderer a(scene, rig, simd), b(scene, rig, portable);
+        const Eigen::Isometry3d X_WB = BodyPose(p_WB, 0.7, 0.05, 0.02);
+        const RenderedFrame fa = a.Render(X_WB), fb = b.Render(X_WB);
+        const std::string what = spec + (filter ? " filtered" : " unfiltered") + " at x = " + std::to_string(p_WB.x());
+        EXPECT_EQ(cv::norm(fa.bgr, fb.bgr, cv::NORM_INF), 0.0) << what;
+        EXPECT_EQ(cv::norm(fa.grey, fb.grey, cv::NORM_INF), 0.0) << what;
+        EXPECT_EQ(std::memcmp(fa.depth_m.data, fb.depth_m.data, fa.depth_m.total() * 4), 0) << what;
+        EXPECT_EQ(cv::norm(fa.textured, fb.textured, cv::NORM_INF), 0.0) << what;
+        // The view really holds every kind of lane.
+        double lo, hi;
+        cv::minMaxLoc(fa.grey, &lo, &hi);
+        EXPECT_GT(hi - lo, 100.0) << what;
+        EXPECT_GT(cv::countNonZero(fa.depth_m == std::numeric_limits<float>::infinity()), 0) << what;
+        if (p_WB.x() > 4.0) {
+          EXPECT_GT(cv::countNonZero(fa.depth_m < 0.15f), 0) << what;
+        }
+      }
     }
   }
 }
