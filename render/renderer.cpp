@@ -306,10 +306,33 @@ void CheckPose(const Eigen::Isometry3d& X_WB) {
   }
 }
 
+#if WALLFLOW_HAVE_AVX2_KERNELS
+/// TraceTiles' rotation of 16 rays by R with AVX2: the same products and sums
+/// in the same order (no FMA), so the same bits as the portable loop.
+WALLFLOW_AVX2 void RotatePacketAvx2(const Eigen::Matrix3f& R, const float* x, const float* y, const float* z,
+                                    RayPacket16& packet) {
+  float* out[3] = {packet.dir_x, packet.dir_y, packet.dir_z};
+  for (int j = 0; j < 16; j += 8) {
+    const __m256 vx = _mm256_loadu_ps(x + j), vy = _mm256_loadu_ps(y + j), vz = _mm256_loadu_ps(z + j);
+    for (int row = 0; row < 3; ++row) {
+      const __m256 v = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(R(row, 0)), vx),
+                                                   _mm256_mul_ps(_mm256_set1_ps(R(row, 1)), vy)),
+                                     _mm256_mul_ps(_mm256_set1_ps(R(row, 2)), vz));
+      _mm256_store_ps(out[row] + j, v);
+    }
+  }
+}
+#else
+void RotatePacketAvx2(const Eigen::Matrix3f&, const float*, const float*, const float*, RayPacket16&) {
+  throw std::logic_error("render: AVX2 rotation on a CPU without it");
+}
+#endif
+
 /// Casts every tile's rays from X_WB as 16-wide packets and calls
-/// shade(pixels, n, rays, hits, pixel_angles) per packet (n <= 16 lanes).
+/// shade(pixels, n, rays, hits, pixel_angles) per packet (n <= 16 lanes); avx2
+/// rotates the rays with AVX2 (the same bits).
 template <typename Shade>
-void TraceTiles(const Scene& scene, const RayTable& rays, const Eigen::Isometry3d& X_WB,
+void TraceTiles(const Scene& scene, const RayTable& rays, const Eigen::Isometry3d& X_WB, bool avx2,
                 const Shade& shade) {
   const Eigen::Matrix3f R = (X_WB.linear() * rays.rig().R_BC).cast<float>();
   const Eigen::Vector3f p_WC = X_WB.translation().cast<float>();
@@ -326,11 +349,15 @@ void TraceTiles(const Scene& scene, const RayTable& rays, const Eigen::Isometry3
       for (int start = 0; start < count; start += 16) {
         const int n = std::min(16, count - start);
         const int o = rays.packed_begin(tile) + start;
-        for (int k = 0; k < 16; ++k) {  // All 16 lanes (padded): vectorised.
-          const float x = rx[o + k], y = ry[o + k], z = rz[o + k];
-          packet.dir_x[k] = R(0, 0) * x + R(0, 1) * y + R(0, 2) * z;
-          packet.dir_y[k] = R(1, 0) * x + R(1, 1) * y + R(1, 2) * z;
-          packet.dir_z[k] = R(2, 0) * x + R(2, 1) * y + R(2, 2) * z;
+        if (avx2) {
+          RotatePacketAvx2(R, rx + o, ry + o, rz + o, packet);
+        } else {
+          for (int k = 0; k < 16; ++k) {  // All 16 lanes (padded): vectorised.
+            const float x = rx[o + k], y = ry[o + k], z = rz[o + k];
+            packet.dir_x[k] = R(0, 0) * x + R(0, 1) * y + R(0, 2) * z;
+            packet.dir_y[k] = R(1, 0) * x + R(1, 1) * y + R(1, 2) * z;
+            packet.dir_z[k] = R(2, 0) * x + R(2, 1) * y + R(2, 2) * z;
+          }
         }
         scene.IntersectPacket(p_WC, packet, n, hits);
         shade(pixels.data() + start, n, packet, hits, angle + o);
@@ -753,8 +780,8 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
   const bool avx2 = options_.simd && sh.padded_ok && CpuHasAvx2();
   const bool has_images = sh.image_textures.size() > 1;
 
-  TraceTiles(*scene_, *rays_, X_WB, [&](const int* pixels, int n, const RayPacket16& rays,
-                                        const HitPacket16& hits, const float* pixel_angle) {
+  TraceTiles(*scene_, *rays_, X_WB, avx2, [&](const int* pixels, int n, const RayPacket16& rays,
+                                              const HitPacket16& hits, const float* pixel_angle) {
     const int first = pixels[0];
     const bool run = pixels[n - 1] - first == n - 1;  // n consecutive pixels (tile_pixels ascend).
     // Each lane's shading record: its triangle's, or the sky record for a miss
@@ -815,8 +842,8 @@ void Renderer::RenderDepth(const Eigen::Isometry3d& X_WB, cv::Mat& depth_m) cons
   depth_m.create(rays_->height(), rays_->width(), CV_32FC1);
   float* d = depth_m.ptr<float>();
   for (const int i : rays_->no_ray_pixels()) d[i] = kInf;
-  TraceTiles(*scene_, *rays_, X_WB, [&](const int* pixels, int n, const RayPacket16&,
-                                        const HitPacket16& hits, const float*) {
+  TraceTiles(*scene_, *rays_, X_WB, options_.simd && CpuHasAvx2(),
+             [&](const int* pixels, int n, const RayPacket16&, const HitPacket16& hits, const float*) {
     for (int k = 0; k < n; ++k) d[pixels[k]] = hits.range_m[k];
   });
 }

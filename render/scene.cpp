@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "render/simd.h"
+
 namespace wallflow::render {
 namespace {
 
@@ -327,8 +329,72 @@ void Scene::IntersectMany(std::span<const Eigen::Vector3f> origins_W,
   }
 }
 
+#if WALLFLOW_HAVE_AVX2_KERNELS
+namespace {
+using simd::Load8;
+using simd::Store8;
+
+/// Scene::IntersectPacket with AVX2 moves: the same packet (Intersect16's
+/// constants, the rays, lanes >= n masked off) and the same hits, 8 lanes per
+/// instruction instead of SSE2's 4 and the scalar valid/tfar lanes.
+WALLFLOW_AVX2 void IntersectPacketAvx2(RTCScene scene, const Eigen::Vector3f& origin_W, const RayPacket16& rays,
+                                       int n, HitPacket16& hits) {
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[16];
+  const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i count = _mm256_set1_epi32(n);
+  const __m256i zero = _mm256_setzero_si256(), all = _mm256_set1_epi32(-1);
+  const __m256i ox = _mm256_castps_si256(_mm256_set1_ps(origin_W.x()));
+  const __m256i oy = _mm256_castps_si256(_mm256_set1_ps(origin_W.y()));
+  const __m256i oz = _mm256_castps_si256(_mm256_set1_ps(origin_W.z()));
+  const __m256i far = _mm256_castps_si256(_mm256_set1_ps(std::numeric_limits<float>::max()));
+  const __m256i off = _mm256_castps_si256(_mm256_set1_ps(-1.0f));
+  for (int j = 0; j < 16; j += 8) {
+    const __m256i k = _mm256_add_epi32(lanes, _mm256_set1_epi32(j));
+    const __m256i on = _mm256_cmpgt_epi32(count, k);
+    Store8(valid + j, on);
+    Store8(rh.ray.org_x + j, ox);
+    Store8(rh.ray.org_y + j, oy);
+    Store8(rh.ray.org_z + j, oz);
+    Store8(rh.ray.dir_x + j, Load8(rays.dir_x + j));
+    Store8(rh.ray.dir_y + j, Load8(rays.dir_y + j));
+    Store8(rh.ray.dir_z + j, Load8(rays.dir_z + j));
+    Store8(rh.ray.tnear + j, zero);
+    Store8(rh.ray.tfar + j, _mm256_blendv_epi8(off, far, on));
+    Store8(rh.ray.time + j, zero);
+    Store8(rh.ray.mask + j, all);
+    Store8(rh.ray.id + j, k);
+    Store8(rh.ray.flags + j, zero);
+    Store8(rh.hit.geomID + j, all);
+    Store8(rh.hit.instID[0] + j, all);
+  }
+  static_assert(RTC_INVALID_GEOMETRY_ID == ~0u);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(valid, scene, &ctx, &rh);
+  const __m256i inf = _mm256_castps_si256(_mm256_set1_ps(kInf));
+  for (int j = 0; j < 16; j += 8) {
+    const __m256i geom = Load8(rh.hit.geomID + j);
+    Store8(hits.range_m + j, _mm256_blendv_epi8(Load8(rh.ray.tfar + j), inf, _mm256_cmpeq_epi32(geom, all)));
+    Store8(hits.mesh + j, geom);
+    Store8(hits.triangle + j, Load8(rh.hit.primID + j));
+    Store8(hits.bary_u + j, Load8(rh.hit.u + j));
+    Store8(hits.bary_v + j, Load8(rh.hit.v + j));
+  }
+}
+
+}  // namespace
+#endif
+
 void Scene::IntersectPacket(const Eigen::Vector3f& origin_W, const RayPacket16& rays, int n,
                             HitPacket16& hits) const {
+#if WALLFLOW_HAVE_AVX2_KERNELS
+  if (simd::CpuHasAvx2()) {
+    IntersectPacketAvx2(impl_->scene, origin_W, rays, n, hits);
+    return;
+  }
+#endif
   alignas(64) RTCRayHit16 rh;
   // Whole-array lane loops (vectorised): lanes >= n are masked off by
   // Intersect16, so their directions are ignored.

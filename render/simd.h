@@ -33,6 +33,10 @@ WALLFLOW_AVX2 inline __m256i FloorToInt8(__m256 x) {
   const __m256i i = _mm256_cvttps_epi32(x);
   return _mm256_add_epi32(i, _mm256_castps_si256(_mm256_cmp_ps(x, _mm256_cvtepi32_ps(i), _CMP_LT_OQ)));
 }
+
+/// Aligned 32-byte load and store of any 8 x 32-bit lanes (floats or ints, as bits).
+WALLFLOW_AVX2 inline __m256i Load8(const void* at) { return _mm256_load_si256(static_cast<const __m256i*>(at)); }
+WALLFLOW_AVX2 inline void Store8(void* at, __m256i v) { _mm256_store_si256(static_cast<__m256i*>(at), v); }
 #endif
 
 }  // namespace wallflow::render::simd
