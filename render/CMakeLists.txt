@@ -6,6 +6,9 @@ wallflow_library(render SOURCES ${sources}
 # No errno from libm and no FP-exception side effects (render/ reads neither):
 # lets the compiler vectorise the loops that call std::sqrt and select between
 # results (the panoramic true flow). Values and bits are unchanged by these flags.
+# No contraction of a product and a sum into one FMA (GCC's default is to
+# contract where the target has FMA, which the AVX-512 kernels' target does):
+# the SIMD kernels must round as the portable code does (render/simd.h).
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(wallflow_render PRIVATE -fno-math-errno -fno-trapping-math)
+  target_compile_options(wallflow_render PRIVATE -fno-math-errno -fno-trapping-math -ffp-contract=off)
 endif()

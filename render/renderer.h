@@ -105,9 +105,13 @@ struct RenderOptions {
   float sky_grey = 0.8f;  ///< Flat sky value in [0, 1].
   float ambient = 0.4f;   ///< Lambert: ambient + (1 - ambient) |n . l|.
   Eigen::Vector3f light_dir_W = Eigen::Vector3f(0.3f, 0.5f, 0.81f).normalized();
-  /// Shade with the AVX2 kernel where the CPU has it. The bits are the same
-  /// as the portable kernel's (tested); false forces the portable one.
+  /// Shade with the SIMD kernels where the CPU has them (AVX-512, else AVX2).
+  /// The bits are the same as the portable kernel's (tested); false forces
+  /// the portable one.
   bool simd = true;
+  /// With simd: false stops at the AVX2 kernel on an AVX-512 CPU (for tests
+  /// and comparisons; the bits are the same).
+  bool avx512 = true;
 };
 
 /// One rendered view. Pixels without a ray (outside a fisheye's image circle)

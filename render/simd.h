@@ -10,6 +10,11 @@
 #include <immintrin.h>
 #define WALLFLOW_HAVE_AVX2_KERNELS 1
 #define WALLFLOW_AVX2 __attribute__((target("avx2")))
+/// AVX-512 (F, BW, DQ, VL: the Skylake-X / Zen 4 set) for one function. The
+/// FMA instructions come with AVX-512F, so render/ compiles with
+/// -ffp-contract=off: a product and a sum stay two roundings, as in the
+/// portable code.
+#define WALLFLOW_AVX512 __attribute__((target("avx512f,avx512bw,avx512dq,avx512vl")))
 #else
 #define WALLFLOW_HAVE_AVX2_KERNELS 0
 #endif
@@ -20,6 +25,17 @@ namespace wallflow::render::simd {
 inline bool CpuHasAvx2() {
 #if WALLFLOW_HAVE_AVX2_KERNELS
   static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+#else
+  return false;
+#endif
+}
+
+/// True if this CPU runs AVX-512 F, BW, DQ and VL (asked once).
+inline bool CpuHasAvx512() {
+#if WALLFLOW_HAVE_AVX2_KERNELS
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                          __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl");
   return has;
 #else
   return false;

@@ -226,16 +226,16 @@ TEST(Renderer, IdenticalBitsAcrossThreadCounts) {
   EXPECT_EQ(cv::norm(one.textured, two.textured, cv::NORM_INF), 0.0);
 }
 
-// The AVX2 shading kernel is a transcription of the portable one (same
-// operations, same order, no FMA; its shortcuts skip only work whose result is
-// known), so the images must agree bit for bit: every lane kind in one view
-// (two procedural tiles, a flat wall, an image texture, sky through an open
-// ceiling: groups of 8 misses, which the kernel writes as constants, and groups
-// mixing sky and wall; triangle edges inside packets; magnified and minified
-// footprints), with and without footprint filtering, on a panorama (whole
-// 16-pixel rows, written straight into the images) and a fisheye (ragged
-// packets at the image circle, staged). On a CPU without AVX2 both renders take
-// the portable path and the test shows nothing.
+// The AVX2 and AVX-512 shading kernels are transcriptions of the portable one
+// (same operations, same order, no FMA; their shortcuts skip only work whose
+// result is known), so the images must agree bit for bit: every lane kind in
+// one view (two procedural tiles, a flat wall, an image texture, sky through an
+// open ceiling: groups of misses, which the kernels write as constants, and
+// groups mixing sky and wall; triangle edges inside packets; magnified and
+// minified footprints), with and without footprint filtering, on a panorama
+// (whole 16-pixel rows, written straight into the images) and a fisheye (ragged
+// packets at the image circle, staged). On a CPU without AVX2 (AVX-512) the
+// SIMD renders take the portable (AVX2) path and show nothing new.
 TEST(Renderer, SimdKernelMatchesPortable) {
   std::vector<Mesh> meshes = BoxMeshes({-4, -3, 0}, {5, 3, 3}, 0);
   meshes.erase(meshes.begin() + 1);  // No ceiling: sky above.
@@ -260,18 +260,22 @@ TEST(Renderer, SimdKernelMatchesPortable) {
   for (const std::string spec : {"equirect:256x128", "fisheye:96x96:200:equisolid"}) {
     for (const bool filter : {true, false}) {
       for (const Eigen::Vector3d& p_WB : positions) {
-        RenderOptions simd, portable;
-        simd.filter_textures = portable.filter_textures = filter;
+        RenderOptions simd, avx2, portable;
+        simd.filter_textures = avx2.filter_textures = portable.filter_textures = filter;
+        avx2.avx512 = false;
         portable.simd = false;
         const vision::CameraRig rig{vision::CameraModel::Parse(spec)};
-        const Renderer a(scene, rig, simd), b(scene, rig, portable);
+        const Renderer a(scene, rig, simd), b(scene, rig, portable), c(scene, rig, avx2);
         const Eigen::Isometry3d X_WB = BodyPose(p_WB, 0.7, 0.05, 0.02);
-        const RenderedFrame fa = a.Render(X_WB), fb = b.Render(X_WB);
+        const RenderedFrame fa = a.Render(X_WB), fb = b.Render(X_WB), fc = c.Render(X_WB);
         const std::string what = spec + (filter ? " filtered" : " unfiltered") + " at x = " + std::to_string(p_WB.x());
-        EXPECT_EQ(cv::norm(fa.bgr, fb.bgr, cv::NORM_INF), 0.0) << what;
-        EXPECT_EQ(cv::norm(fa.grey, fb.grey, cv::NORM_INF), 0.0) << what;
-        EXPECT_EQ(std::memcmp(fa.depth_m.data, fb.depth_m.data, fa.depth_m.total() * 4), 0) << what;
-        EXPECT_EQ(cv::norm(fa.textured, fb.textured, cv::NORM_INF), 0.0) << what;
+        for (const RenderedFrame* f : {&fa, &fc}) {
+          const std::string kernel = what + (f == &fa ? " (AVX-512 where the CPU has it)" : " (AVX2)");
+          EXPECT_EQ(cv::norm(f->bgr, fb.bgr, cv::NORM_INF), 0.0) << kernel;
+          EXPECT_EQ(cv::norm(f->grey, fb.grey, cv::NORM_INF), 0.0) << kernel;
+          EXPECT_EQ(std::memcmp(f->depth_m.data, fb.depth_m.data, fb.depth_m.total() * 4), 0) << kernel;
+          EXPECT_EQ(cv::norm(f->textured, fb.textured, cv::NORM_INF), 0.0) << kernel;
+        }
         // The view really holds every kind of lane.
         double lo, hi;
         cv::minMaxLoc(fa.grey, &lo, &hi);
