@@ -23,7 +23,8 @@ struct SimArgs {
                       flow = "dis-fast", flow_threads = "1", image_noise = "0",
                       gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on",
                       antipode = "auto", hold_coverage = "0", mu_drop = "auto",
-                      far_fit = "auto", no_data = "straight", side_hold_coverage = "auto";
+                      far_fit = "auto", no_data = "straight", side_hold_coverage = "auto",
+                      belief_coverage = "0";
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -102,6 +103,7 @@ void Run(const SimArgs& a) {
   if (a.side_hold_coverage != "auto") {
     c.side_hold_coverage = loop::ParseFinite(a.side_hold_coverage, "--side-hold-coverage");
   }
+  c.belief_min_coverage = loop::ParseFinite(a.belief_coverage, "--belief-coverage");
 
   loop::SimRunOptions o;
   o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
@@ -218,11 +220,17 @@ void AddSimCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--no-data", a->no_data,
                   "With --missing-flow on and no usable sample: straight (q = 0), fit (q from "
-                  "the single-wall fit of the valid samples) or belief (steer on the believed wall)")
+                  "the single-wall fit of the valid samples), belief (steer on the believed wall), away "
+                  "(blind, never turn toward the believed wall: its law where that turns away, "
+                  "else q = 0)")
       ->capture_default_str();
   sub->add_option("--side-hold-coverage", a->side_hold_coverage,
                   "With --missing-flow on: below this fit coverage the left/right switch keeps "
                   "the believed side (0: off; auto: 0.3 rendered, 0 ideal)")
+      ->capture_default_str();
+  sub->add_option("--belief-coverage", a->belief_coverage,
+                  "With --missing-flow on: fits below this coverage do not replace the believed "
+                  "wall, which is dead-reckoned instead (0: every fit does)")
       ->capture_default_str();
   sub->add_flag("--video", a->video,
                 "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");

@@ -342,8 +342,10 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
         "wall follower parameter min_fit_coverage must be in [0, 1], got " +
         Num(params.min_fit_coverage));
   }
-  for (const auto& [value, name] : {std::pair{params.far_fit_ratio, "far_fit_ratio"},
-                                    std::pair{params.side_hold_coverage, "side_hold_coverage"}}) {
+  for (const auto& [value, name] :
+       {std::pair{params.far_fit_ratio, "far_fit_ratio"},
+        std::pair{params.side_hold_coverage, "side_hold_coverage"},
+        std::pair{params.belief_min_coverage, "belief_min_coverage"}}) {
     if (!(value >= 0.0 && value <= 1.0)) {
       throw std::invalid_argument(std::string("wall follower parameter ") + name +
                                   " must be in [0, 1], got " + Num(value));
@@ -360,7 +362,8 @@ WallBelief2D WallFollower2D::NextBelief(const Command2D& command,
                                         const WallBelief2D& previous) const {
   if (command.held || command.far_fit || !command.flow_available || !command.fit.ok ||
       !(command.fit.mu_per_s > params_.min_mu_per_s) ||
-      command.fit.coverage < params_.min_fit_coverage) {
+      command.fit.coverage < params_.min_fit_coverage ||
+      command.fit.coverage < params_.belief_min_coverage) {
     return previous;
   }
   WallBelief2D next{true, command.fit.theta_rad, command.fit.mu_per_s};
@@ -370,7 +373,7 @@ WallBelief2D WallFollower2D::NextBelief(const Command2D& command,
 
 void WallFollower2D::Steer(const BearingGrid& grid, const ExtendedFlow& ext, WallSide side,
                            DerivativeForm form, const WallBelief2D* belief,
-                           Command2D* cmd) const {
+                           Command2D* cmd, bool close_in) const {
   if (params_.mu_estimator == MuEstimator::kModelFit) {
     const SingleWallFit used = cmd->held ? FitSingleWall(grid, ext) : cmd->fit;
     cmd->mu_per_s = used.ok ? used.mu_per_s : 0.0;
@@ -385,10 +388,11 @@ void WallFollower2D::Steer(const BearingGrid& grid, const ExtendedFlow& ext, Wal
   if (params_.limit_mu_drop && belief) {
     cmd->mu_regulation_per_s = std::max(cmd->mu_per_s, belief->mu_floor_per_s);
   }
-  const double base =
+  double base =
       params_.distance_control
           ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - cmd->mu_regulation_per_s))
           : 0.0;
+  if (!close_in) base = std::min(base, 0.0);
   const double theta_left = WrapTwoPi(base);
   const double theta_right = WrapTwoPi(kPi - base);
   cmd->side = side == WallSide::kRight ? WallSide::kRight : WallSide::kLeft;
@@ -439,6 +443,28 @@ void WallFollower2D::Steer(const BearingGrid& grid, const ExtendedFlow& ext, Wal
 }
 
 Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* belief) const {
+  Command2D cmd = UpdateOnFlow(flow, belief);
+  if (params_.no_data == NoDataAction::kAwayFromBelief && !cmd.flow_available && belief &&
+      belief->valid && belief->side != WallSide::kAuto) {
+    // Blind: never turn toward the believed wall. Turning toward it is positive yaw with
+    // it on the left, negative on the right: s * yaw_rate > 0 closes the heading on it.
+    const double s = belief->side == WallSide::kLeft ? 1.0 : -1.0;
+    Command2D believed;
+    believed.held = true;
+    Steer(flow.grid,
+          Kappa(SingleWallCircleFlow(flow.grid, belief->theta_rad, belief->mu_per_s),
+                AntipodePolicy::kRequireBoth),
+          belief->side, params_.derivative_form, belief, &believed, /*close_in=*/false);
+    if (s * believed.yaw_rate_rad_per_s < 0.0) {
+      cmd.q = believed.q;
+      cmd.yaw_rate_rad_per_s = believed.yaw_rate_rad_per_s;
+    }
+    cmd.guarded = true;
+  }
+  return cmd;
+}
+
+Command2D WallFollower2D::UpdateOnFlow(const CircleFlow& flow, const WallBelief2D* belief) const {
   const BearingGrid& grid = flow.grid;
   const ExtendedFlow ext = Kappa(flow, params_.antipode_policy, belief);
   const std::vector<std::uint8_t> delta = UsableSet(grid, ext.valid);
@@ -463,7 +489,10 @@ Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* bel
                     cmd.fit.coverage < params_.min_fit_coverage;
   if (!hold) {
     Steer(grid, ext, measured_side, params_.derivative_form, belief, &cmd);
-    if (cmd.flow_available || params_.no_data == NoDataAction::kStraight) return cmd;
+    if (cmd.flow_available || params_.no_data == NoDataAction::kStraight ||
+        params_.no_data == NoDataAction::kAwayFromBelief) {
+      return cmd;  // kAwayFromBelief: Update's guard.
+    }
     if (params_.no_data == NoDataAction::kModelFit) {
       // No quarter-turn pair: the single-wall fit's derivative uses every valid sample.
       if (cmd.fit.ok) Steer(grid, ext, measured_side, DerivativeForm::kModelFit, belief, &cmd);

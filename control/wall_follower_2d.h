@@ -164,8 +164,11 @@ CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<doub
 /// (DerivativeForm::kModelFit, which needs no quarter-turn partner); else q = 0.
 /// kBelievedWall: with a valid belief, the law on the believed wall's full-circle flow
 /// (as WallFollower2DParams::min_fit_coverage's hold; Command2D::held); else q = 0.
+/// kAwayFromBelief: with a valid belief on a known side, the believed wall's law with its
+/// reference capped at parallel (never closing in) where it turns away from that wall,
+/// else q = 0: blind, never turn toward it (Command2D::guarded; docs/closed-loop.md, "Fix 4").
 /// docs/closed-loop.md, "Mechanism 3", measures them.
-enum class NoDataAction { kStraight, kModelFit, kBelievedWall };
+enum class NoDataAction { kStraight, kModelFit, kBelievedWall, kAwayFromBelief };
 
 /// Parameters of WallFollower2D. Units in the names; angles in radians.
 struct WallFollower2DParams {
@@ -211,6 +214,9 @@ struct WallFollower2DParams {
   /// Below this fit coverage the Section 4 side switch is not evaluated: the side stays
   /// the belief's (WallBelief2D::side). 0 disables it. In [0, 1].
   double side_hold_coverage = 0.0;
+  /// Fits with coverage below this do not replace the belief (NextBelief keeps the
+  /// dead-reckoned one; docs/closed-loop.md, "Fix 4"). 0: every usable fit does. In [0, 1].
+  double belief_min_coverage = 0.0;
 };
 
 /// One control update.
@@ -230,6 +236,7 @@ struct Command2D {
   bool held = false;              ///< The command came from the belief (min_fit_coverage,
                                   ///< NoDataAction::kBelievedWall).
   bool far_fit = false;           ///< The fit failed the far-wall test (far_fit_ratio).
+  bool guarded = false;           ///< No data: NoDataAction::kAwayFromBelief decided the yaw rate.
 };
 
 /// The paper's controller. Stateless: Update is a pure function of the flow and the
@@ -251,8 +258,13 @@ class WallFollower2D {
   /// mu, theta_r, the side choice and q for the extended flow `ext` (measured or the
   /// belief's), into `cmd`; the side is `side` (kAuto: Section 4's smaller E), q's
   /// derivative estimate `form`.
+  /// Update without NoDataAction::kAwayFromBelief's rule.
+  Command2D UpdateOnFlow(const CircleFlow& flow, const WallBelief2D* belief) const;
+  /// `close_in` false: the reference never closes on the wall (theta_r's base
+  /// atan(k (mu_r - mu)) capped at 0: parallel, or away when too near).
   void Steer(const BearingGrid& grid, const ExtendedFlow& ext, WallSide side,
-             DerivativeForm form, const WallBelief2D* belief, Command2D* cmd) const;
+             DerivativeForm form, const WallBelief2D* belief, Command2D* cmd,
+             bool close_in = true) const;
 
   WallFollower2DParams params_;
 };

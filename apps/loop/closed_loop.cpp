@@ -130,6 +130,7 @@ std::string NoDataActionName(control::NoDataAction action) {
     case control::NoDataAction::kStraight: return "straight";
     case control::NoDataAction::kModelFit: return "fit";
     case control::NoDataAction::kBelievedWall: return "belief";
+    case control::NoDataAction::kAwayFromBelief: return "away";
   }
   return "straight";
 }
@@ -138,8 +139,9 @@ control::NoDataAction ParseNoDataAction(const std::string& text, const std::stri
   if (text == "straight") return control::NoDataAction::kStraight;
   if (text == "fit") return control::NoDataAction::kModelFit;
   if (text == "belief") return control::NoDataAction::kBelievedWall;
+  if (text == "away") return control::NoDataAction::kAwayFromBelief;
   throw std::invalid_argument(
-      fmt::format("{}: expected straight, fit or belief, got '{}'", option, text));
+      fmt::format("{}: expected straight, fit, belief or away, got '{}'", option, text));
 }
 
 std::string WallSideName(control::WallSide side) {
@@ -189,14 +191,18 @@ control::WallFollower2DParams FollowerParams(const SimConfig& c) {
   p.no_data = c.no_data;
   p.side_hold_coverage =
       c.side_hold_coverage.value_or(rendered ? kRenderedSideHoldCoverage : 0.0);
+  p.belief_min_coverage = c.belief_min_coverage;
   return p;
 }
 
 void ValidateSimConfig(const SimConfig& c) {
   ResolveAntipodePolicy(c);  // Throws naming --antipode.
-  RequireNonNegative(c.hold_coverage, "--hold-coverage");
-  if (c.hold_coverage > 1.0) {
-    throw std::invalid_argument(fmt::format("--hold-coverage: must be in [0, 1], got {}", c.hold_coverage));
+  for (const auto& [value, option] : {std::pair{c.hold_coverage, "--hold-coverage"},
+                                      std::pair{c.belief_min_coverage, "--belief-coverage"}}) {
+    RequireNonNegative(value, option);
+    if (value > 1.0) {
+      throw std::invalid_argument(fmt::format("{}: must be in [0, 1], got {}", option, value));
+    }
   }
   for (const auto& [value, option] : {std::pair{c.far_fit_ratio, "--far-fit"},
                                       std::pair{c.side_hold_coverage, "--side-hold-coverage"}}) {

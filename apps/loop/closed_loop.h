@@ -65,6 +65,8 @@ struct SimConfig {
   /// WallFollower2DParams::side_hold_coverage with missing_flow on; unset: auto
   /// (kRenderedSideHoldCoverage for the rendered sensor, 0 = off for the ideal one).
   std::optional<double> side_hold_coverage;
+  /// WallFollower2DParams::belief_min_coverage with missing_flow on (0: every fit).
+  double belief_min_coverage = 0.0;
   // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
   std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
   std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().

@@ -6,7 +6,9 @@
 #   e.g. docs/scripts/closed_loop_seeds.sh gaps 3600 10 --image-noise 2 --gyro-noise 0.005
 #        docs/scripts/closed_loop_seeds.sh gaps 300 10 --missing-flow off
 # Environment: WALLFLOW (default build/bin/wallflow), OUT (default
-#   runs/closed-loop-seeds/WORLD-SECONDSs[-TAG]), TAG (a label for the folder name).
+#   runs/closed-loop-seeds/WORLD-SECONDSs[-TAG]), TAG (a label for the folder name),
+#   JOBS (seeds flown at once, default 1; each run is deterministic, so JOBS changes
+#   only the wall time).
 # Each seed writes OUT/seed-S/ (summary.json, trajectory.csv every 20th step, map.png);
 # a seed that fails is reported as failed and the others still run. Exit status: 0 if
 # every seed ran (whatever its collisions), 1 if any failed. A seed whose summary.json
@@ -14,7 +16,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 if [ $# -lt 3 ]; then
-  sed -n '2,13p' "$0" >&2
+  sed -n '2,15p' "$0" >&2
   exit 2
 fi
 world=$1 seconds=$2 seeds=$3
@@ -27,14 +29,16 @@ tag=${TAG:+-$TAG}
 out=${OUT:-runs/closed-loop-seeds/$world-${seconds}s$tag}
 mkdir -p "$out" || exit 2
 echo "$exe sim --world $world --duration $seconds $* (seeds 1..$seeds) -> $out" >&2
-failed=0
-for seed in $(seq 1 "$seeds"); do
-  dir=$out/seed-$seed
-  args=(sim --world "$world" --duration "$seconds" --seed "$seed" --no-progress --log-every 20 "$@"
-        --out "$dir")
+jobs=${JOBS:-1}
+case $jobs in ''|*[!0-9]*|0) echo "JOBS must be a positive integer, got '$jobs'" >&2; exit 2;; esac
+# One seed: flown into $out/seed-S, its args recorded only once it succeeded.
+fly() {
+  local seed=$1 dir=$out/seed-$1 start
+  local args=(sim --world "$world" --duration "$seconds" --seed "$seed" --no-progress --log-every 20 "${extra[@]}"
+              --out "$dir")
   if [ -f "$dir/summary.json" ] && [ "$(cat "$dir/args" 2>/dev/null)" = "${args[*]}" ]; then
     echo "seed $seed: done before, kept" >&2
-    continue
+    return 0
   fi
   rm -rf "$dir"
   start=$(date +%s)
@@ -43,8 +47,23 @@ for seed in $(seq 1 "$seeds"); do
     echo "seed $seed: $(( $(date +%s) - start )) s wall" >&2
   else
     echo "seed $seed: FAILED (see $out/seed-$seed.log)" >&2
-    failed=1
+    return 1
   fi
+}
+extra=("$@")
+failed=0
+running=0
+for seed in $(seq 1 "$seeds"); do
+  if [ "$running" -ge "$jobs" ]; then
+    wait -n || failed=1
+    running=$((running - 1))
+  fi
+  fly "$seed" &
+  running=$((running + 1))
+done
+while [ "$running" -gt 0 ]; do
+  wait -n || failed=1
+  running=$((running - 1))
 done
 python3 - "$out" "$seeds" <<'PY'
 import json, pathlib, sys

@@ -221,6 +221,26 @@ TEST(ClosedLoopRendered, TheFollowedWallGoingTexturelessIsNotMistakenForTheFarWa
   ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
 }
 
+TEST(ClosedLoopRendered, TheAwayLawPassesTheWestSectionAfterTheNorthWestCorner) {
+  // docs/closed-loop.md, "Fix 4": seed 5 flying west along the north wall turns left at
+  // the north-west corner 2 m before the west wall's textureless section (y in [6, 8])
+  // with its heading still 10-15 deg into the west wall; then nothing is usable and,
+  // flying straight on (the defaults, fixes 1-3), it touches the west wall at
+  // y = 6.3 m, t = 10.3 s. Blind, the away law (opt-in: over 10 h it halves the
+  // contacts but doubles the RMS distance error) turns it off the believed wall.
+  // Reference: the scene's clearance; kMargin_m is below the 0.53 m it keeps.
+  constexpr double kMargin_m = 0.35;
+  SimConfig fixed = RenderedConfig("gaps", 35.0);
+  fixed.seed = 5;
+  fixed.start = Eigen::Vector3d(3.56, 8.93, -3.121);
+  fixed.image_noise_grey_levels = 2.0;
+  fixed.gyro_noise_rad_per_s = 0.005;
+  SimConfig before = fixed;  // The defaults: straight on when nothing is usable.
+  fixed.no_data = control::NoDataAction::kAwayFromBelief;
+  fixed.belief_min_coverage = 0.3;
+  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
+}
+
 TEST(ClosedLoopRendered, AntipodePolicyNamesResolveAndBadOnesAreRejected) {
   SimConfig c;
   c.sensor = "rendered";

@@ -908,4 +908,80 @@ TEST(WallFollower2D, NoDataFitSteersOnTheValidSamplesWithoutQuarterTurnPartners)
 }
 
 }  // namespace
+// ------------------------------------------------- Fix 4: blind, never close in
+
+// The away-only law with no data: the believed wall's eq (7) on its full-circle flow
+// (the closed form QClosedForm) with the reference capped at parallel (theta_r =
+// min(atan(k (mu_r - mu_b)), 0) on the left), applied only where it turns away.
+TEST(WallFollower2D, NoDataAwayTurnsAwayFromTheBelievedWallAndNeverTowardIt) {
+  constexpr double kTol = 1e-12;  // the 80-point rule integrates eq (7) exactly here
+  const BearingGrid grid(80);
+  WallFollower2DParams p;
+  p.derivative_form = DerivativeForm::kPaperTan;
+  p.mu_ref_per_s = 0.5;
+  p.steering_gain = 1.5;
+  p.no_data = NoDataAction::kAwayFromBelief;
+  const WallFollower2D wf(p);
+  CircleFlow none(80);
+  std::fill(none.valid.begin(), none.valid.end(), std::uint8_t{0});
+  const auto update = [&](double theta_b, double mu_b, WallSide side) {
+    WallBelief2D b{true, theta_b, mu_b};
+    b.side = side;
+    return wf.Update(none, &b);
+  };
+  // Closing on the left wall at 0.6 rad, at the desired distance: the law's right turn.
+  const Command2D closing = update(0.6, 0.5, WallSide::kLeft);
+  EXPECT_TRUE(closing.guarded);
+  EXPECT_FALSE(closing.flow_available) << "nothing was measured";
+  EXPECT_NEAR(closing.q, QClosedForm(0.6, 0.0), kTol);
+  EXPECT_NEAR(closing.yaw_rate_rad_per_s, 1.5 * QClosedForm(0.6, 0.0), kTol);
+  EXPECT_LT(closing.yaw_rate_rad_per_s, 0.0);
+  // Heading away from it and too far (mu_b = 0.25 < mu_r): the paper's law would close
+  // in (QClosedForm(-0.3, atan 0.25) > 0); blind, the vehicle flies straight on.
+  ASSERT_GT(QClosedForm(-0.3, std::atan(0.25)), 0.0);
+  const Command2D away = update(-0.3, 0.25, WallSide::kLeft);
+  EXPECT_TRUE(away.guarded);
+  EXPECT_EQ(away.yaw_rate_rad_per_s, 0.0);
+  // Parallel but too near (mu_b = 1 = 2 mu_r): theta_r = atan(-0.5), a right turn.
+  const Command2D near = update(0.0, 1.0, WallSide::kLeft);
+  EXPECT_NEAR(near.q, QClosedForm(0.0, std::atan(-0.5)), kTol);
+  EXPECT_LT(near.yaw_rate_rad_per_s, 0.0);
+  // The mirror image on the right (heading pi - theta, eq (7) odd under the reflection):
+  // closing on a right wall turns left by the same rate.
+  const Command2D right = update(kPi - 0.6, 0.5, WallSide::kRight);
+  EXPECT_NEAR(right.yaw_rate_rad_per_s, -1.5 * QClosedForm(0.6, 0.0), kTol);
+  // Without a side or a belief there is nothing to turn away from: q = 0.
+  EXPECT_EQ(update(0.6, 0.5, WallSide::kAuto).yaw_rate_rad_per_s, 0.0);
+  EXPECT_EQ(wf.Update(none).yaw_rate_rad_per_s, 0.0);
+}
+
+TEST(WallFollower2D, ThinFitsDoNotReplaceTheBelief) {
+  // The left wall seen only within 50 deg of the heading and the tail (fit coverage 0.34,
+  // see LowCoverageKeepsTheBelievedSide): with belief_min_coverage 0.5 the
+  // belief stays the previous one; a full-circle fit replaces it (exact for one wall).
+  constexpr double kTol = 1e-12;  // the fit is exact up to rounding
+  const BearingGrid grid(80);
+  CircleFlow thin = SingleWallCircleFlow(grid, 0.2, 0.5);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(50 * kPi / 180)) thin.valid[i] = 0;
+  }
+  WallFollower2DParams p;
+  p.side = WallSide::kLeft;
+  p.belief_min_coverage = 0.5;
+  const WallFollower2D wf(p);
+  WallBelief2D previous{true, 0.05, 0.4};
+  previous.side = WallSide::kLeft;
+  const Command2D c = wf.Update(thin, &previous);
+  ASSERT_TRUE(c.flow_available);
+  ASSERT_TRUE(c.fit.ok);
+  ASSERT_LT(c.fit.coverage, 0.5);
+  EXPECT_NEAR(c.fit.theta_rad, 0.2, kTol) << "the thin fit itself is exact";
+  const WallBelief2D kept = wf.NextBelief(c, previous);
+  EXPECT_EQ(kept.theta_rad, previous.theta_rad);
+  EXPECT_EQ(kept.mu_per_s, previous.mu_per_s);
+  const WallBelief2D next = wf.NextBelief(wf.Update(SingleWallCircleFlow(grid, 0.2, 0.5), &previous), previous);
+  EXPECT_NEAR(next.theta_rad, 0.2, kTol);
+  EXPECT_NEAR(next.mu_per_s, 0.5, kTol);
+}
+
 }  // namespace wallflow::control
