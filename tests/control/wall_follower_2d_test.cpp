@@ -907,7 +907,6 @@ TEST(WallFollower2D, NoDataFitSteersOnTheValidSamplesWithoutQuarterTurnPartners)
   EXPECT_LT(c.q, 0.0) << "a right turn, away from the wall on the left";
 }
 
-}  // namespace
 // ------------------------------------------------- Fix 4: blind, never close in
 
 // The away-only law with no data: the believed wall's eq (7) on its full-circle flow
@@ -984,4 +983,5 @@ TEST(WallFollower2D, ThinFitsDoNotReplaceTheBelief) {
   EXPECT_NEAR(next.mu_per_s, 0.5, kTol);
 }
 
+}  // namespace
 }  // namespace wallflow::control
