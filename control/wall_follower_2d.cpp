@@ -450,11 +450,7 @@ Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* bel
     // it on the left, negative on the right: s * yaw_rate > 0 closes the heading on it.
     const double s = belief->side == WallSide::kLeft ? 1.0 : -1.0;
     Command2D believed;
-    believed.held = true;
-    Steer(flow.grid,
-          Kappa(SingleWallCircleFlow(flow.grid, belief->theta_rad, belief->mu_per_s),
-                AntipodePolicy::kRequireBoth),
-          belief->side, params_.derivative_form, belief, &believed, /*close_in=*/false);
+    SteerOnBelief(flow.grid, *belief, belief->side, /*close_in=*/false, &believed);
     if (s * believed.yaw_rate_rad_per_s < 0.0) {
       cmd.q = believed.q;
       cmd.yaw_rate_rad_per_s = believed.yaw_rate_rad_per_s;
@@ -502,14 +498,20 @@ Command2D WallFollower2D::UpdateOnFlow(const CircleFlow& flow, const WallBelief2
   }
   // Too little data: the believed wall's flow on the full circle stands in, on the
   // believed side when there is one.
-  cmd.held = true;
-  Steer(grid,
-        Kappa(SingleWallCircleFlow(grid, belief->theta_rad, belief->mu_per_s),
-              AntipodePolicy::kRequireBoth),
-        params_.side == WallSide::kAuto && belief->side != WallSide::kAuto ? belief->side
-                                                                           : params_.side,
-        params_.derivative_form, belief, &cmd);
+  SteerOnBelief(grid, *belief,
+                params_.side == WallSide::kAuto && belief->side != WallSide::kAuto ? belief->side
+                                                                                   : params_.side,
+                /*close_in=*/true, &cmd);
   return cmd;
+}
+
+void WallFollower2D::SteerOnBelief(const BearingGrid& grid, const WallBelief2D& belief,
+                                   WallSide side, bool close_in, Command2D* cmd) const {
+  cmd->held = true;
+  Steer(grid,
+        Kappa(SingleWallCircleFlow(grid, belief.theta_rad, belief.mu_per_s),
+              AntipodePolicy::kRequireBoth),
+        side, params_.derivative_form, &belief, cmd, close_in);
 }
 
 }  // namespace wallflow::control

@@ -260,6 +260,9 @@ class WallFollower2D {
   /// derivative estimate `form`.
   /// Update without NoDataAction::kAwayFromBelief's rule.
   Command2D UpdateOnFlow(const CircleFlow& flow, const WallBelief2D* belief) const;
+  /// Steer on the believed wall's exact full-circle flow (cmd->held = true).
+  void SteerOnBelief(const BearingGrid& grid, const WallBelief2D& belief, WallSide side,
+                     bool close_in, Command2D* cmd) const;
   /// `close_in` false: the reference never closes on the wall (theta_r's base
   /// atan(k (mu_r - mu)) capped at 0: parallel, or away when too near).
   void Steer(const BearingGrid& grid, const ExtendedFlow& ext, WallSide side,
