@@ -152,6 +152,31 @@ struct PaddedGrey {
   }
 };
 
+/// What the AVX-512 kernel remembers between packets to prefetch texels (one
+/// per thread's run of tiles; TraceTiles sets tile and packet). At 1024 pixels
+/// wide the texels a frame reads at the fine mip levels (megabytes over the
+/// walls' pyramids) come from beyond L2 and the kernel would wait for them. A
+/// packet is one 16-pixel row of a tile and the next packet the row below, so
+/// lane k's texel address moves by nearly the same step from one packet to the
+/// next: after sampling a packet the kernel prefetches each level's two
+/// bilinear rows at a + (a - previous a), which arrive during the next
+/// packet's ray casting (one thread, 1024 x 512: about 9 % of RenderInto's
+/// time; docs/performance.md). A tile's first two packets are not prefetched
+/// (extrapolating them from the previous tile's measured no faster).
+/// Prefetching changes no value, only when lines arrive.
+struct TexelPrefetch {
+  /// One trilinear level's texel addresses (slot 0 the finer level, 1 the
+  /// coarser): indices into `texels` at rows y0 and y1 for 16 lanes, taken at
+  /// packet `packet` of tile `tile` (texels nullptr: none yet).
+  struct Slot {
+    alignas(64) std::int32_t at[2][16] = {};
+    const float* texels = nullptr;
+    int tile = -1, packet = -1;
+  };
+  Slot slot[2];
+  int tile = 0, packet = 0;  ///< The packet being shaded: its tile, and its index in the tile.
+};
+
 }  // namespace
 
 /// What the renderer keeps per scene: decoded textures and the shading records.
@@ -329,7 +354,8 @@ void RotatePacketAvx2(const Eigen::Matrix3f&, const float*, const float*, const 
 #endif
 
 /// Casts every tile's rays from X_WB as 16-wide packets and calls
-/// shade(pixels, n, rays, hits, pixel_angles) per packet (n <= 16 lanes); avx2
+/// shade(pixels, n, rays, hits, pixel_angles, prefetch) per packet (n <= 16
+/// lanes; prefetch is the calling thread's, its tile and packet set); avx2
 /// rotates the rays with AVX2 (the same bits).
 template <typename Shade>
 void TraceTiles(const Scene& scene, const RayTable& rays, const Eigen::Isometry3d& X_WB, bool avx2,
@@ -343,7 +369,9 @@ void TraceTiles(const Scene& scene, const RayTable& rays, const Eigen::Isometry3
   tbb::parallel_for(tbb::blocked_range<int>(0, rays.num_tiles()), [&](const tbb::blocked_range<int>& range) {
     RayPacket16 packet;
     HitPacket16 hits;
+    TexelPrefetch prefetch;
     for (int tile = range.begin(); tile != range.end(); ++tile) {
+      prefetch.tile = tile;
       const auto pixels = rays.tile_pixels(tile);
       const int count = static_cast<int>(pixels.size());
       for (int start = 0; start < count; start += 16) {
@@ -360,7 +388,8 @@ void TraceTiles(const Scene& scene, const RayTable& rays, const Eigen::Isometry3
           }
         }
         scene.IntersectPacket(p_WC, packet, n, hits);
-        shade(pixels.data() + start, n, packet, hits, angle + o);
+        prefetch.packet = start / 16;
+        shade(pixels.data() + start, n, packet, hits, angle + o, prefetch);
       }
     }
   });
@@ -709,7 +738,7 @@ WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const PaddedGre
                                    const unsigned* first_record, unsigned sky_record, const HitPacket16& hits,
                                    const RayPacket16& rays, const float* pixel_angle, float filter,
                                    std::uint8_t sky, std::uint8_t* bgr, std::uint8_t* grey,
-                                   std::uint8_t* textured) {
+                                   std::uint8_t* textured, TexelPrefetch& /*prefetch: AVX-512 only*/) {
   const __m256i no_hit = _mm256_set1_epi32(-1);
   const __m256i mesh_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh));
   const __m256i mesh_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh + 8));
@@ -778,9 +807,46 @@ WALLFLOW_AVX512 inline void GatherPairs16(const float* texels, __m512i at, __m51
   *second = _mm512_permutex2var_ps(lo, _mm512_add_epi32(even, _mm512_set1_epi32(1)), hi);
 }
 
-/// GreyBilinear8 for 16 lanes.
+/// Prefetches the lines of lanes 0, 4, 8, 12 and 15 of two rows of 16 texel
+/// indices, clamped into the pyramid (a prediction may fall outside it).
+/// always_inline: as a plain inline function GCC 12 dropped its calls (a
+/// function whose only effects are prefetches counts as pure; the object had
+/// no prefetcht0).
+WALLFLOW_AVX512 __attribute__((always_inline)) inline void PrefetchRows16(const PaddedGrey& g, __m512i row0,
+                                                                          __m512i row1) {
+  const __m512i lo = _mm512_setzero_si512(), hi = _mm512_set1_epi32(static_cast<int>(g.texels.size()) - 2);
+  alignas(64) std::int32_t at[2][16];
+  _mm512_store_si512(at[0], _mm512_min_epi32(_mm512_max_epi32(row0, lo), hi));
+  _mm512_store_si512(at[1], _mm512_min_epi32(_mm512_max_epi32(row1, lo), hi));
+  for (const auto& row : at) {
+    for (const int k : {0, 4, 8, 12, 15}) {
+      _mm_prefetch(reinterpret_cast<const char*>(g.texels.data() + row[k]), _MM_HINT_T0);
+    }
+  }
+}
+
+/// TexelPrefetch: level `slot` of the packet being shaded was sampled at
+/// texel indices a0 (row y0) and a1 (row y1); prefetch the next packet's
+/// predicted rows, 2 a - (the previous packet's), and remember these.
+WALLFLOW_AVX512 inline void PrefetchNext16(const PaddedGrey& g, TexelPrefetch& pf, int slot, __m512i a0,
+                                           __m512i a1) {
+  TexelPrefetch::Slot& last = pf.slot[slot];
+  const float* texels = g.texels.data();
+  if (last.texels == texels && last.tile == pf.tile && last.packet == pf.packet - 1) {
+    const __m512i b0 = _mm512_load_si512(last.at[0]), b1 = _mm512_load_si512(last.at[1]);
+    PrefetchRows16(g, _mm512_sub_epi32(_mm512_add_epi32(a0, a0), b0),
+                   _mm512_sub_epi32(_mm512_add_epi32(a1, a1), b1));
+  }
+  _mm512_store_si512(last.at[0], a0);
+  _mm512_store_si512(last.at[1], a1);
+  last.texels = texels;
+  last.tile = pf.tile;
+  last.packet = pf.packet;
+}
+
+/// GreyBilinear8 for 16 lanes; pf (nullptr: none) prefetches as level `slot`.
 WALLFLOW_AVX512 inline __m512 GreyBilinear16(const PaddedGrey& g, __m512i w, __m512i h, __m512i offset, __m512 s,
-                                             __m512 t) {
+                                             __m512 t, TexelPrefetch* pf, int slot) {
   __m512i x0, x1, y0, y1;
   __m512 ax, ay;
   WrapPair16(s, w, &x0, &x1, &ax);
@@ -788,9 +854,11 @@ WALLFLOW_AVX512 inline __m512 GreyBilinear16(const PaddedGrey& g, __m512i w, __m
   const __m512i pitch = _mm512_add_epi32(w, _mm512_set1_epi32(1));
   const __m512i r0 = _mm512_add_epi32(offset, _mm512_mullo_epi32(y0, pitch));
   const __m512i r1 = _mm512_add_epi32(offset, _mm512_mullo_epi32(y1, pitch));
+  const __m512i a0 = _mm512_add_epi32(r0, x0), a1 = _mm512_add_epi32(r1, x0);
   __m512 p00, p01, p10, p11;
-  GatherPairs16(g.texels.data(), _mm512_add_epi32(r0, x0), &p00, &p01);
-  GatherPairs16(g.texels.data(), _mm512_add_epi32(r1, x0), &p10, &p11);
+  GatherPairs16(g.texels.data(), a0, &p00, &p01);
+  GatherPairs16(g.texels.data(), a1, &p10, &p11);
+  if (pf) PrefetchNext16(g, *pf, slot, a0, a1);
   (void)x1;  // Implied by the padding.
   const __m512 top = _mm512_add_ps(p00, _mm512_mul_ps(ax, _mm512_sub_ps(p01, p00)));
   const __m512 bottom = _mm512_add_ps(p10, _mm512_mul_ps(ax, _mm512_sub_ps(p11, p10)));
@@ -798,19 +866,21 @@ WALLFLOW_AVX512 inline __m512 GreyBilinear16(const PaddedGrey& g, __m512i w, __m
 }
 
 /// GreyBilinear16 at per-lane level l (tables broadcast when all lanes share it).
-WALLFLOW_AVX512 inline __m512 GreyBilinear16(const PaddedGrey& g, __m512i l, __m512 s, __m512 t) {
+WALLFLOW_AVX512 inline __m512 GreyBilinear16(const PaddedGrey& g, __m512i l, __m512 s, __m512 t, TexelPrefetch* pf,
+                                             int slot) {
   const int l_first = _mm_cvtsi128_si32(_mm512_castsi512_si128(l));
   if (_mm512_cmpeq_epi32_mask(l, _mm512_set1_epi32(l_first)) == 0xFFFF) {
     return GreyBilinear16(g, _mm512_set1_epi32(g.width[l_first]), _mm512_set1_epi32(g.height[l_first]),
-                          _mm512_set1_epi32(g.offset[l_first]), s, t);
+                          _mm512_set1_epi32(g.offset[l_first]), s, t, pf, slot);
   }
   return GreyBilinear16(g, _mm512_permutexvar_epi32(l, _mm512_loadu_si512(g.width)),
                         _mm512_permutexvar_epi32(l, _mm512_loadu_si512(g.height)),
-                        _mm512_permutexvar_epi32(l, _mm512_loadu_si512(g.offset)), s, t);
+                        _mm512_permutexvar_epi32(l, _mm512_loadu_si512(g.offset)), s, t, pf, slot);
 }
 
-/// GreyTrilinear8 for 16 lanes.
-WALLFLOW_AVX512 inline __m512 GreyTrilinear16(const PaddedGrey& g, __m512 s, __m512 t, __m512 fp) {
+/// GreyTrilinear8 for 16 lanes, prefetching through pf (nullptr: not).
+WALLFLOW_AVX512 inline __m512 GreyTrilinear16(const PaddedGrey& g, __m512 s, __m512 t, __m512 fp,
+                                              TexelPrefetch* pf) {
   const int last = g.num_levels - 1;
   const __m512i bits = _mm512_castps_si512(fp);
   const __m512i e = _mm512_sub_epi32(_mm512_and_si512(_mm512_srli_epi32(bits, 23), _mm512_set1_epi32(0xFF)),
@@ -822,11 +892,11 @@ WALLFLOW_AVX512 inline __m512 GreyTrilinear16(const PaddedGrey& g, __m512 s, __m
   const __m512i l0 = _mm512_cvttps_epi32(lod);
   const __m512 frac = _mm512_sub_ps(lod, _mm512_cvtepi32_ps(l0));
   const __m512i l1 = _mm512_min_epi32(_mm512_add_epi32(l0, _mm512_set1_epi32(1)), _mm512_set1_epi32(last));
-  const __m512 a = GreyBilinear16(g, l0, s, t);
+  const __m512 a = GreyBilinear16(g, l0, s, t, pf, 0);
   const __mmask16 needs_l1 = _mm512_cmp_ps_mask(frac, _mm512_setzero_ps(), _CMP_NEQ_UQ) &
                              static_cast<__mmask16>(~_mm512_cmpeq_epi32_mask(l0, l1));
   if (needs_l1 == 0) return a;
-  const __m512 b = GreyBilinear16(g, l1, s, t);
+  const __m512 b = GreyBilinear16(g, l1, s, t, pf, 1);
   return _mm512_add_ps(a, _mm512_mul_ps(frac, _mm512_sub_ps(b, a)));
 }
 
@@ -840,12 +910,13 @@ WALLFLOW_AVX512 inline void Pick16(bool first, __mmask16 mask, float x, __m512& 
   v = first ? _mm512_set1_ps(x) : _mm512_mask_mov_ps(v, mask, _mm512_set1_ps(x));
 }
 
-/// ShadePacketAvx2 for AVX-512 (same arguments, same bytes).
+/// ShadePacketAvx2 for AVX-512 (same arguments, same bytes), prefetching the
+/// next packet's texels through `prefetch` (TexelPrefetch).
 WALLFLOW_AVX512 void ShadePacketAvx512(const ShadingRecord* records, const PaddedGrey* grey_levels,
                                        const unsigned* first_record, unsigned sky_record, const HitPacket16& hits,
                                        const RayPacket16& rays, const float* pixel_angle, float filter,
                                        std::uint8_t sky, std::uint8_t* bgr, std::uint8_t* grey,
-                                       std::uint8_t* textured) {
+                                       std::uint8_t* textured, TexelPrefetch& prefetch) {
   const __m512i mesh = _mm512_load_si512(hits.mesh);
   const __mmask16 miss = _mm512_cmpeq_epi32_mask(mesh, _mm512_set1_epi32(-1));
   if (miss == 0xFFFF) {
@@ -923,10 +994,12 @@ WALLFLOW_AVX512 void ShadePacketAvx512(const ShadingRecord* records, const Padde
     alignas(64) int ids[16];
     _mm512_store_si512(ids, grey_id);
     unsigned todo = _mm512_cmpgt_epi32_mask(grey_id, _mm512_setzero_si512());
+    TexelPrefetch* pf = &prefetch;  // The first texture prefetches (a packet on two walls is rare).
     while (todo != 0) {
       const int id = ids[__builtin_ctz(todo)];
       const __mmask16 mine = _mm512_cmpeq_epi32_mask(grey_id, _mm512_set1_epi32(id));
-      sample = _mm512_mask_mov_ps(sample, mine, GreyTrilinear16(grey_levels[id], s, t, fp));
+      sample = _mm512_mask_mov_ps(sample, mine, GreyTrilinear16(grey_levels[id], s, t, fp, pf));
+      pf = nullptr;
       todo &= ~static_cast<unsigned>(mine);
     }
   }
@@ -947,12 +1020,12 @@ WALLFLOW_AVX512 void ShadePacketAvx512(const ShadingRecord* records, const Padde
 using simd::CpuHasAvx2;
 void ShadePacketAvx2(const ShadingRecord*, const PaddedGrey*, const unsigned*, unsigned, const HitPacket16&,
                      const RayPacket16&, const float*, float, std::uint8_t, std::uint8_t*, std::uint8_t*,
-                     std::uint8_t*) {
+                     std::uint8_t*, TexelPrefetch&) {
   throw std::logic_error("render: AVX2 shading on a CPU without it");
 }
 void ShadePacketAvx512(const ShadingRecord*, const PaddedGrey*, const unsigned*, unsigned, const HitPacket16&,
                        const RayPacket16&, const float*, float, std::uint8_t, std::uint8_t*, std::uint8_t*,
-                       std::uint8_t*) {
+                       std::uint8_t*, TexelPrefetch&) {
   throw std::logic_error("render: AVX-512 shading on a CPU without it");
 }
 #endif
@@ -994,7 +1067,8 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
   const bool has_images = sh.image_textures.size() > 1;
 
   TraceTiles(*scene_, *rays_, X_WB, avx2, [&](const int* pixels, int n, const RayPacket16& rays,
-                                              const HitPacket16& hits, const float* pixel_angle) {
+                                              const HitPacket16& hits, const float* pixel_angle,
+                                              TexelPrefetch& prefetch) {
     const int first = pixels[0];
     const bool run = pixels[n - 1] - first == n - 1;  // n consecutive pixels (tile_pixels ascend).
     // Each lane's shading record: its triangle's, or the sky record for a miss
@@ -1018,12 +1092,12 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
       if (run && n == 16) {
         // Straight into the output rows.
         kernel(records, sh.grey_padded.data(), first_record, sky_record, hits, rays, pixel_angle, filter, sky,
-               bgr + 3 * static_cast<std::size_t>(first), grey + first, textured + first);
+               bgr + 3 * static_cast<std::size_t>(first), grey + first, textured + first, prefetch);
         std::memcpy(depth + first, hits.range_m, sizeof(float) * 16);
         return;
       }
       kernel(records, sh.grey_padded.data(), first_record, sky_record, hits, rays, pixel_angle, filter, sky,
-             out.bgr, out.grey, out.textured);
+             out.bgr, out.grey, out.textured, prefetch);
     } else {
       ShadePacket(records, sh.grey_textures.data(), sh.image_textures.data(), index, hits, rays,
                   pixel_angle, filter, sky, out);
@@ -1057,7 +1131,8 @@ void Renderer::RenderDepth(const Eigen::Isometry3d& X_WB, cv::Mat& depth_m) cons
   float* d = depth_m.ptr<float>();
   for (const int i : rays_->no_ray_pixels()) d[i] = kInf;
   TraceTiles(*scene_, *rays_, X_WB, options_.simd && CpuHasAvx2(),
-             [&](const int* pixels, int n, const RayPacket16&, const HitPacket16& hits, const float*) {
+             [&](const int* pixels, int n, const RayPacket16&, const HitPacket16& hits, const float*,
+                 TexelPrefetch&) {
     for (int k = 0; k < n; ++k) d[pixels[k]] = hits.range_m[k];
   });
 }
