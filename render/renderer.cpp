@@ -152,17 +152,18 @@ struct PaddedGrey {
   }
 };
 
-/// What the AVX-512 kernel remembers between packets to prefetch texels (one
-/// per thread's run of tiles; TraceTiles sets tile and packet). At 1024 pixels
+/// What the SIMD kernels remember between packets to prefetch texels (one per
+/// thread's run of tiles; TraceTiles sets tile and packet). At 1024 pixels
 /// wide the texels a frame reads at the fine mip levels (megabytes over the
 /// walls' pyramids) come from beyond L2 and the kernel would wait for them. A
 /// packet is one 16-pixel row of a tile and the next packet the row below, so
 /// lane k's texel address moves by nearly the same step from one packet to the
-/// next: after sampling a packet the kernel prefetches each level's two
+/// next: after sampling a packet the kernels prefetch each level's two
 /// bilinear rows at a + (a - previous a), which arrive during the next
 /// packet's ray casting (one thread, 1024 x 512: about 9 % of RenderInto's
-/// time; docs/performance.md). A tile's first two packets are not prefetched
-/// (extrapolating them from the previous tile's measured no faster).
+/// time with the AVX-512 kernel, 5 % with the AVX2 one; docs/performance.md).
+/// A tile's first two packets are not prefetched (extrapolating them from
+/// the previous tile's measured no faster).
 /// Prefetching changes no value, only when lines arrive.
 struct TexelPrefetch {
   /// One trilinear level's texel addresses (slot 0 the finer level, 1 the
@@ -173,7 +174,8 @@ struct TexelPrefetch {
     const float* texels = nullptr;
     int tile = -1, packet = -1;
   };
-  Slot slot[2];
+  Slot slot[2];  ///< The AVX-512 kernel's, per level slot.
+  Slot slot8[2][2];  ///< The AVX2 kernel's: [level slot][group of 8 lanes], lanes 0-7 used.
   int tile = 0, packet = 0;  ///< The packet being shaded: its tile, and its index in the tile.
 };
 
@@ -518,10 +520,38 @@ WALLFLOW_AVX2 inline void GatherPairs(const float* texels, __m256i at, __m256* f
   *second = _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(_mm256_shuffle_ps(a, b, 0xDD)), 0xD8));
 }
 
+/// PrefetchRows16 for 8 lanes: lanes 0, 4 and 7 of each row.
+WALLFLOW_AVX2 __attribute__((always_inline)) inline void PrefetchRows8(const PaddedGrey& g, __m256i row0,
+                                                                        __m256i row1) {
+  const __m256i lo = _mm256_setzero_si256(), hi = _mm256_set1_epi32(static_cast<int>(g.texels.size()) - 2);
+  alignas(32) std::int32_t at[2][8];
+  simd::Store8(at[0], _mm256_min_epi32(_mm256_max_epi32(row0, lo), hi));
+  simd::Store8(at[1], _mm256_min_epi32(_mm256_max_epi32(row1, lo), hi));
+  for (const auto& row : at) {
+    for (const int k : {0, 4, 7}) _mm_prefetch(reinterpret_cast<const char*>(g.texels.data() + row[k]), _MM_HINT_T0);
+  }
+}
+
+/// PrefetchNext16 for the group of 8 lanes starting at lane j.
+WALLFLOW_AVX2 inline void PrefetchNext8(const PaddedGrey& g, TexelPrefetch& pf, int slot, int j, __m256i a0,
+                                        __m256i a1) {
+  TexelPrefetch::Slot& last = pf.slot8[slot][j / 8];
+  const float* texels = g.texels.data();
+  if (last.texels == texels && last.tile == pf.tile && last.packet == pf.packet - 1) {
+    const __m256i b0 = simd::Load8(last.at[0]), b1 = simd::Load8(last.at[1]);
+    PrefetchRows8(g, _mm256_sub_epi32(_mm256_add_epi32(a0, a0), b0), _mm256_sub_epi32(_mm256_add_epi32(a1, a1), b1));
+  }
+  simd::Store8(last.at[0], a0);
+  simd::Store8(last.at[1], a1);
+  last.texels = texels;
+  last.tile = pf.tile;
+  last.packet = pf.packet;
+}
+
 /// GreyBilinear for 8 lanes at per-lane levels, given those levels' width w,
 /// height h and offset into g.texels.
 WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i w, __m256i h, __m256i offset, __m256 s,
-                                          __m256 t) {
+                                          __m256 t, TexelPrefetch* pf, int slot, int j) {
   __m256i x0, x1, y0, y1;
   __m256 ax, ay;
   WrapPair8(s, w, &x0, &x1, &ax);
@@ -531,9 +561,11 @@ WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i w, __m256
   const __m256i pitch = _mm256_add_epi32(w, _mm256_set1_epi32(1));
   const __m256i r0 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y0, pitch));
   const __m256i r1 = _mm256_add_epi32(offset, _mm256_mullo_epi32(y1, pitch));
+  const __m256i a0 = _mm256_add_epi32(r0, x0), a1 = _mm256_add_epi32(r1, x0);
   __m256 p00, p01, p10, p11;
-  GatherPairs(g.texels.data(), _mm256_add_epi32(r0, x0), &p00, &p01);
-  GatherPairs(g.texels.data(), _mm256_add_epi32(r1, x0), &p10, &p11);
+  GatherPairs(g.texels.data(), a0, &p00, &p01);
+  GatherPairs(g.texels.data(), a1, &p10, &p11);
+  if (pf) PrefetchNext8(g, *pf, slot, j, a0, a1);
   (void)x1;  // Implied by the padding.
   const __m256 top = _mm256_add_ps(p00, _mm256_mul_ps(ax, _mm256_sub_ps(p01, p00)));
   const __m256 bottom = _mm256_add_ps(p10, _mm256_mul_ps(ax, _mm256_sub_ps(p11, p10)));
@@ -543,19 +575,21 @@ WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i w, __m256
 /// GreyBilinear8 at per-lane level l: the level tables looked up by permutes,
 /// or broadcast when all 8 lanes are at one level (the common case: a group's
 /// footprints rarely straddle a power of two). The same bits either way.
-WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i l, __m256 s, __m256 t) {
+WALLFLOW_AVX2 inline __m256 GreyBilinear8(const PaddedGrey& g, __m256i l, __m256 s, __m256 t, TexelPrefetch* pf,
+                                          int slot, int j) {
   const int l_first = _mm256_cvtsi256_si32(l);
   if (_mm256_movemask_epi8(_mm256_cmpeq_epi32(l, _mm256_set1_epi32(l_first))) == -1) {
     return GreyBilinear8(g, _mm256_set1_epi32(g.width[l_first]), _mm256_set1_epi32(g.height[l_first]),
-                         _mm256_set1_epi32(g.offset[l_first]), s, t);
+                         _mm256_set1_epi32(g.offset[l_first]), s, t, pf, slot, j);
   }
-  return GreyBilinear8(g, Lookup16(g.width, l), Lookup16(g.height, l), Lookup16(g.offset, l), s, t);
+  return GreyBilinear8(g, Lookup16(g.width, l), Lookup16(g.height, l), Lookup16(g.offset, l), s, t, pf, slot, j);
 }
 
 /// MipTexture::SampleGrey for 8 lanes. The second level is skipped when no
 /// lane needs it (every lane's fraction 0, e.g. magnified, or at the last
 /// level): a + 0 x (b - a) is a, so the bits are those of the full blend.
-WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const PaddedGrey& g, __m256 s, __m256 t, __m256 fp) {
+WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const PaddedGrey& g, __m256 s, __m256 t, __m256 fp, TexelPrefetch* pf,
+                                           int j) {
   const int last = g.num_levels - 1;
   // FastLog2: exponent plus mantissa fraction, from the bits.
   const __m256i bits = _mm256_castps_si256(fp);
@@ -568,12 +602,12 @@ WALLFLOW_AVX2 inline __m256 GreyTrilinear8(const PaddedGrey& g, __m256 s, __m256
   const __m256i l0 = _mm256_cvttps_epi32(lod);
   const __m256 frac = _mm256_sub_ps(lod, _mm256_cvtepi32_ps(l0));
   const __m256i l1 = _mm256_min_epi32(_mm256_add_epi32(l0, _mm256_set1_epi32(1)), _mm256_set1_epi32(last));
-  const __m256 a = GreyBilinear8(g, l0, s, t);
+  const __m256 a = GreyBilinear8(g, l0, s, t, pf, 0, j);
   // A lane needs level l1 if its fraction is not 0 and l1 is not l0 (else b = a).
   const __m256 needs_l1 = _mm256_andnot_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(l0, l1)),
                                            _mm256_cmp_ps(frac, _mm256_setzero_ps(), _CMP_NEQ_UQ));
   if (_mm256_movemask_ps(needs_l1) == 0) return a;
-  const __m256 b = GreyBilinear8(g, l1, s, t);
+  const __m256 b = GreyBilinear8(g, l1, s, t, pf, 1, j);
   return _mm256_add_ps(a, _mm256_mul_ps(frac, _mm256_sub_ps(b, a)));
 }
 
@@ -594,11 +628,13 @@ struct GroupBytes {
 };
 
 /// Shades lanes [j, j + 8) of a packet that are not all misses: records, texture
-/// coordinates, footprint, sample, colour, bytes (ShadePacket's operations).
+/// coordinates, footprint, sample, colour, bytes (ShadePacket's operations),
+/// prefetching the next packet's texels through `prefetch`.
 WALLFLOW_AVX2 inline GroupBytes ShadeGroup8(const ShadingRecord* records, const PaddedGrey* grey_levels,
                                             const unsigned* first_record, unsigned sky_record,
                                             const HitPacket16& hits, const RayPacket16& rays,
-                                            const float* pixel_angle, float filter, std::uint8_t sky, int j) {
+                                            const float* pixel_angle, float filter, std::uint8_t sky, int j,
+                                            TexelPrefetch& prefetch) {
   const __m256i mesh = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh + j));
   const __m256i miss_i = _mm256_cmpeq_epi32(mesh, _mm256_set1_epi32(-1));
   const __m256 miss = _mm256_castsi256_ps(miss_i);
@@ -673,10 +709,12 @@ WALLFLOW_AVX2 inline GroupBytes ShadeGroup8(const ShadingRecord* records, const 
     _mm256_store_si256(reinterpret_cast<__m256i*>(ids), grey_id);
     unsigned todo = static_cast<unsigned>(
         _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(grey_id, _mm256_setzero_si256()))));
+    TexelPrefetch* pf = &prefetch;  // The first texture prefetches.
     while (todo != 0) {
       const int id = ids[__builtin_ctz(todo)];
       const __m256 mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(grey_id, _mm256_set1_epi32(id)));
-      sample = _mm256_blendv_ps(sample, GreyTrilinear8(grey_levels[id], s, t, fp), mine);
+      sample = _mm256_blendv_ps(sample, GreyTrilinear8(grey_levels[id], s, t, fp, pf, j), mine);
+      pf = nullptr;
       todo &= ~static_cast<unsigned>(_mm256_movemask_ps(mine));
     }
   }
@@ -738,7 +776,7 @@ WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const PaddedGre
                                    const unsigned* first_record, unsigned sky_record, const HitPacket16& hits,
                                    const RayPacket16& rays, const float* pixel_angle, float filter,
                                    std::uint8_t sky, std::uint8_t* bgr, std::uint8_t* grey,
-                                   std::uint8_t* textured, TexelPrefetch& /*prefetch: AVX-512 only*/) {
+                                   std::uint8_t* textured, TexelPrefetch& prefetch) {
   const __m256i no_hit = _mm256_set1_epi32(-1);
   const __m256i mesh_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh));
   const __m256i mesh_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(hits.mesh + 8));
@@ -757,10 +795,10 @@ WALLFLOW_AVX2 void ShadePacketAvx2(const ShadingRecord* records, const PaddedGre
   const GroupBytes sky_group{sky8, sky8, sky8, sky8, _mm256_setzero_si256()};
   const GroupBytes lo = sky_lo ? sky_group
                                : ShadeGroup8(records, grey_levels, first_record, sky_record, hits, rays,
-                                             pixel_angle, filter, sky, 0);
+                                             pixel_angle, filter, sky, 0, prefetch);
   const GroupBytes hi = sky_hi ? sky_group
                                : ShadeGroup8(records, grey_levels, first_record, sky_record, hits, rays,
-                                             pixel_angle, filter, sky, 8);
+                                             pixel_angle, filter, sky, 8, prefetch);
   StoreBgr48(Bytes16(lo.b, hi.b), Bytes16(lo.g, hi.g), Bytes16(lo.r, hi.r), bgr);
   _mm_storeu_si128(reinterpret_cast<__m128i*>(grey), Bytes16(lo.grey, hi.grey));
   _mm_storeu_si128(reinterpret_cast<__m128i*>(textured), Bytes16(lo.textured, hi.textured));
