@@ -11,6 +11,11 @@
 //                  the true flow k-1 -> k from the two depth images
 //   FrameAndFlowInto  the same into a reused frame and flow (a dataset loop's or a
 //                  sensor's steady state)
+//   PrefetchAB     RenderInto with and without RenderOptions::prefetch_texels,
+//                  frames alternating in one process (kernel: 512 AVX-512, 2 AVX2);
+//                  counters on_ms / off_ms (medians of the frames' wall times) and
+//                  off_over_on, a comparison that the machine's drift between
+//                  processes does not blur
 // Counters: rays_per_s (pixels per second), ms_per_frame (both of real time).
 // CPU time is the whole process's (MeasureProcessCPUTime), so the 2-thread rows
 // count both threads.
@@ -27,6 +32,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -209,6 +215,32 @@ void BM_RenderInto(benchmark::State& state) {
   Report(state, width);
 }
 
+void BM_PrefetchAB(benchmark::State& state) {
+  const int width = static_cast<int>(state.range(0));
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, state.range(1));
+  wallflow::render::RenderOptions on, off;
+  on.avx512 = off.avx512 = state.range(2) == 512;
+  off.prefetch_texels = false;
+  const Renderer with(*World().scene, Rig(width), on), without(*World().scene, Rig(width), off);
+  const Eigen::Isometry3d X = StartPose();
+  wallflow::render::RenderedFrame frame;
+  std::vector<double> ms[2];  // [0] with prefetching, [1] without.
+  for (auto _ : state) {
+    // Alternate which goes first, so that neither always follows the other.
+    const int first = static_cast<int>(ms[0].size() % 2);
+    for (const int k : {first, 1 - first}) {
+      const auto t0 = std::chrono::steady_clock::now();
+      (k == 0 ? with : without).Render(X, frame);
+      benchmark::DoNotOptimize(frame.bgr.data);
+      ms[k].push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  for (auto& v : ms) std::sort(v.begin(), v.end());
+  state.counters["on_ms"] = ms[0][ms[0].size() / 2];
+  state.counters["off_ms"] = ms[1][ms[1].size() / 2];
+  state.counters["off_over_on"] = ms[1][ms[1].size() / 2] / ms[0][ms[0].size() / 2];
+}
+
 Eigen::Isometry3d NextPose() {
   // 1 m/s forward for 1/30 s, turning at 0.5 rad/s.
   const auto& s = World().world.start;
@@ -342,6 +374,12 @@ BENCHMARK(BM_TrueFlowDepth)->Apply(Args);
 BENCHMARK(BM_TrueFlowRays)->Apply(Args);
 BENCHMARK(BM_FrameAndFlow)->Apply(Args);
 BENCHMARK(BM_FrameAndFlowInto)->Apply(Args);
+BENCHMARK(BM_PrefetchAB)
+    ->ArgsProduct({{512, 1024}, {1, 2}, {512, 2}})
+    ->ArgNames({"width", "threads", "kernel"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 BENCHMARK(BM_AntiAliasing)
     ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}})
     ->ArgNames({"world", "filter", "medium"})

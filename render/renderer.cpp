@@ -177,6 +177,7 @@ struct TexelPrefetch {
   Slot slot[2];  ///< The AVX-512 kernel's, per level slot.
   Slot slot8[2][2];  ///< The AVX2 kernel's: [level slot][group of 8 lanes], lanes 0-7 used.
   int tile = 0, packet = 0;  ///< The packet being shaded: its tile, and its index in the tile.
+  bool enabled = true;       ///< RenderOptions::prefetch_texels.
 };
 
 }  // namespace
@@ -709,7 +710,7 @@ WALLFLOW_AVX2 inline GroupBytes ShadeGroup8(const ShadingRecord* records, const 
     _mm256_store_si256(reinterpret_cast<__m256i*>(ids), grey_id);
     unsigned todo = static_cast<unsigned>(
         _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(grey_id, _mm256_setzero_si256()))));
-    TexelPrefetch* pf = &prefetch;  // The first texture prefetches.
+    TexelPrefetch* pf = prefetch.enabled ? &prefetch : nullptr;  // The first texture prefetches.
     while (todo != 0) {
       const int id = ids[__builtin_ctz(todo)];
       const __m256 mine = _mm256_castsi256_ps(_mm256_cmpeq_epi32(grey_id, _mm256_set1_epi32(id)));
@@ -1032,7 +1033,8 @@ WALLFLOW_AVX512 void ShadePacketAvx512(const ShadingRecord* records, const Padde
     alignas(64) int ids[16];
     _mm512_store_si512(ids, grey_id);
     unsigned todo = _mm512_cmpgt_epi32_mask(grey_id, _mm512_setzero_si512());
-    TexelPrefetch* pf = &prefetch;  // The first texture prefetches (a packet on two walls is rare).
+    // The first texture prefetches (a packet on two walls is rare).
+    TexelPrefetch* pf = prefetch.enabled ? &prefetch : nullptr;
     while (todo != 0) {
       const int id = ids[__builtin_ctz(todo)];
       const __mmask16 mine = _mm512_cmpeq_epi32_mask(grey_id, _mm512_set1_epi32(id));
@@ -1103,6 +1105,7 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
   const bool avx2 = options_.simd && sh.padded_ok && CpuHasAvx2();
   const bool avx512 = avx2 && options_.avx512 && simd::CpuHasAvx512();
   const bool has_images = sh.image_textures.size() > 1;
+  const bool prefetch_texels = options_.prefetch_texels;
 
   TraceTiles(*scene_, *rays_, X_WB, avx2, [&](const int* pixels, int n, const RayPacket16& rays,
                                               const HitPacket16& hits, const float* pixel_angle,
@@ -1126,6 +1129,7 @@ void Renderer::Render(const Eigen::Isometry3d& X_WB, RenderedFrame& f) const {
     }
     PacketBytes out;
     if (avx2 && !any_image) {
+      prefetch.enabled = prefetch_texels;
       const auto kernel = avx512 ? ShadePacketAvx512 : ShadePacketAvx2;
       if (run && n == 16) {
         // Straight into the output rows.

@@ -112,6 +112,9 @@ struct RenderOptions {
   /// With simd: false stops at the AVX2 kernel on an AVX-512 CPU (for tests
   /// and comparisons; the bits are the same).
   bool avx512 = true;
+  /// With simd: prefetch the next packet's texels (the bits are the same;
+  /// false for measuring what prefetching buys, bench/render_bench.cpp).
+  bool prefetch_texels = true;
 };
 
 /// One rendered view. Pixels without a ray (outside a fisheye's image circle)
