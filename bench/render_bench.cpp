@@ -375,7 +375,7 @@ BENCHMARK(BM_TrueFlowRays)->Apply(Args);
 BENCHMARK(BM_FrameAndFlow)->Apply(Args);
 BENCHMARK(BM_FrameAndFlowInto)->Apply(Args);
 BENCHMARK(BM_PrefetchAB)
-    ->ArgsProduct({{512, 1024}, {1, 2}, {512, 2}})
+    ->ArgsProduct({{256, 512, 1024}, {1, 2}, {512, 2}})
     ->ArgNames({"width", "threads", "kernel"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
