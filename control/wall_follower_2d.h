@@ -51,7 +51,40 @@ struct WallBelief2D {
   /// side held while the measurement cannot be trusted (WallFollower2DParams::far_fit_ratio,
   /// side_hold_coverage).
   WallSide side = WallSide::kAuto;
+  /// Filtered belief only (WallFollower2DParams::belief_filter; 0 otherwise): the
+  /// covariance of (theta, 1 / mu) (rad^2, rad s, s^2), and the number of consecutive
+  /// fits of enough coverage the gate rejected (BeliefFilterParams::reset_after).
+  double theta_var_rad2 = 0;
+  double theta_inv_mu_cov_rad_s = 0;
+  double inv_mu_var_s2 = 0;
+  int rejected_in_a_row = 0;
 };
+
+/// The filtered belief (docs/closed-loop.md, "Fix 5"): instead of the last fit, a
+/// Kalman filter of (theta, 1 / mu) over the fits, dead-reckoned between them.
+/// One fit's error is noise of standard deviation sigma / sqrt(coverage) (the fit's
+/// noise gain, SingleWallFit::coverage); the wall's pose relative to the vehicle
+/// changes only by the known motion (PropagateBelief), so averaging the fits of a
+/// straight stretch leaves the heading error far below one fit's. A fit outside
+/// the gate is not averaged in; `reset_after` of them in a row with coverage
+/// >= `reset_coverage` mean another wall (a corner, a side switch): the filter
+/// restarts from the fit. Defaults: the fit noise measured in docs/closed-loop.md.
+struct BeliefFilterParams {
+  double theta_sigma_rad = 0.105;      ///< One full-coverage fit's theta noise (6 deg), > 0.
+  double inv_mu_rel_sigma = 0.07;      ///< One full-coverage fit's 1/mu noise, relative, > 0.
+  double theta_drift_rad_per_sqrt_s = 0.02;  ///< Process noise of theta, >= 0.
+  double inv_mu_drift_s_per_sqrt_s = 0.05;   ///< Process noise of 1/mu, >= 0.
+  double gate_sigmas = 3.0;            ///< Innovation gate: Mahalanobis distance, > 0.
+  int reset_after = 10;                ///< Rejected fits in a row that restart, >= 1.
+  double reset_coverage = 0.3;         ///< Least coverage of a fit that counts toward it, [0, 1].
+};
+
+/// PropagateBelief for a filtered belief: the same motion, and the covariance carried
+/// through it (theta's error feeds 1/mu through d(1/mu)/dt = -sin(theta), linearised)
+/// and grown by the process noise over dt_s. An unfiltered belief (zero variances)
+/// stays unfiltered.
+WallBelief2D PropagateBelief(const WallBelief2D& belief, double yaw_rate_rad_per_s,
+                             double speed_m_per_s, double dt_s, const BeliefFilterParams& noise);
 
 /// The kinematic bound on the regulated mu one step later: the distance to the
 /// nearest surface is 1-Lipschitz in the position, so at speed v it grows by at most
@@ -217,6 +250,9 @@ struct WallFollower2DParams {
   /// Fits with coverage below this do not replace the belief (NextBelief keeps the
   /// dead-reckoned one; docs/closed-loop.md, "Fix 4"). 0: every usable fit does. In [0, 1].
   double belief_min_coverage = 0.0;
+  /// NextBelief filters the fits (BeliefFilterParams) instead of taking the last one.
+  bool belief_filter = false;
+  BeliefFilterParams belief_filter_params{};
 };
 
 /// One control update.
@@ -250,7 +286,8 @@ class WallFollower2D {
   /// hold of min_fit_coverage; without one the update is a function of the flow.
   Command2D Update(const CircleFlow& flow, const WallBelief2D* belief = nullptr) const;
   /// The belief after a command: its fit when that had enough coverage and a
-  /// direction (not held, mu above min_mu), else `previous`. Not yet propagated.
+  /// direction (not held, mu above min_mu), else `previous`; with belief_filter, that
+  /// fit's Kalman update of `previous` (BeliefFilterParams). Not yet propagated.
   WallBelief2D NextBelief(const Command2D& command, const WallBelief2D& previous) const;
   const WallFollower2DParams& params() const { return params_; }
 

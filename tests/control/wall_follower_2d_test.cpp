@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "control/frames.h"
 #include "control/single_wall.h"
 #include "control/unicycle.h"
 
@@ -17,6 +18,7 @@ namespace wallflow::control {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+double Sq(double x) { return x * x; }
 
 // Closed form of eq (7) for the ideal single wall on the full circle
 // (docs/control-2d.md): q = (pi/4) [sin 2t + 2 sin(tr - t) - sin(tr + t)].
@@ -981,6 +983,133 @@ TEST(WallFollower2D, ThinFitsDoNotReplaceTheBelief) {
   const WallBelief2D next = wf.NextBelief(wf.Update(SingleWallCircleFlow(grid, 0.2, 0.5), &previous), previous);
   EXPECT_NEAR(next.theta_rad, 0.2, kTol);
   EXPECT_NEAR(next.mu_per_s, 0.5, kTol);
+}
+
+// A command carrying only a fit, as Update returns with flow available.
+Command2D FitCommand(double theta_rad, double mu_per_s, double coverage) {
+  Command2D c;
+  c.flow_available = true;
+  c.side = WallSide::kLeft;
+  c.fit.ok = true;
+  c.fit.theta_rad = theta_rad;
+  c.fit.mu_per_s = mu_per_s;
+  c.fit.coverage = coverage;
+  return c;
+}
+
+TEST(BeliefFilter, IsTheInformationWeightedMeanOfTheFitsOverTheExactMotion) {
+  // Beside a straight wall (the exact-arc unicycle, wall y = 0 on the left: theta =
+  // yaw, d = -y), fits = truth + Gaussian noise of sigma / sqrt(coverage), coverage
+  // random in [0.1, 1]. Without drift theta is a linear-Gaussian problem whose optimal
+  // variance from theta's fits alone has the closed form 1 / sum(coverage_k / sigma^2),
+  // which the filter's may only undercut (the 1/mu fits add information through the
+  // motion); its actual errors over 400 trials must have the variance it reports.
+  const double v = 0.5, dt = 0.05, sigma = 0.105;
+  constexpr int kSteps = 200, kTrials = 400;
+  // Mean of kTrials squared errors over their variance: chi^2 / n, sd sqrt(2 / n) = 0.07.
+  constexpr double kNeesTol = 0.25;
+  WallFollower2DParams p;
+  p.belief_filter = true;
+  p.belief_filter_params.theta_drift_rad_per_sqrt_s = 0.0;
+  p.belief_filter_params.inv_mu_drift_s_per_sqrt_s = 0.0;
+  p.belief_filter_params.gate_sigmas = 100.0;  // Gaussian fits never leave it.
+  const WallFollower2D wf(p);
+  const Unicycle uni(v);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.1, 1.0);
+  double nees = 0.0, sq_theta = 0.0, sq_inv_mu = 0.0, first_sq_theta = 0.0, inv_mu_var = 0.0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    UnicycleState s;
+    s.p_W = {0.0, -1.5};
+    s.yaw_rad = -0.6;  // Weaving: theta = -0.6 cos(t / 2), d within 1.5 +- 0.6 m.
+    WallBelief2D b{};
+    double information = 0.0;
+    for (int k = 0; k < kSteps; ++k) {
+      const double coverage = uniform(rng);
+      const double d = -s.p_W.y();
+      const double theta_fit = s.yaw_rad + sigma / std::sqrt(coverage) * gauss(rng);
+      const double inv_mu_fit = d / v * (1.0 + 0.07 / std::sqrt(coverage) * gauss(rng));
+      b = wf.NextBelief(FitCommand(WrapTwoPi(theta_fit), 1.0 / inv_mu_fit, coverage), b);
+      if (k == 0) first_sq_theta += Sq(WrapPi(b.theta_rad - s.yaw_rad));
+      information += coverage / (sigma * sigma);
+      // theta's fits alone give 1 / information; 1/mu's, correlated with theta
+      // through the motion, can only add to it.
+      ASSERT_LE(b.theta_var_rad2, (1.0 + 1e-12) / information) << "step " << k;
+      if (k == 0) {
+        ASSERT_NEAR(b.theta_var_rad2, 1.0 / information, 1e-12 / information);
+      }
+      const double omega = 0.3 * std::sin(0.5 * k * dt);
+      s = uni.Step(s, omega, dt);
+      b = PropagateBelief(b, omega, v, dt, p.belief_filter_params);
+    }
+    const double e = WrapPi(b.theta_rad - s.yaw_rad);
+    nees += e * e / b.theta_var_rad2;
+    sq_theta += e * e;
+    sq_inv_mu += Sq(1.0 / b.mu_per_s - (-s.p_W.y()) / v);
+    inv_mu_var += b.inv_mu_var_s2;
+  }
+  EXPECT_NEAR(nees / kTrials, 1.0, kNeesTol) << "errors consistent with the reported variance";
+  // 200 fits of mean coverage 0.55: the error is about sigma / 10, one fit's sigma / 0.74.
+  EXPECT_LT(std::sqrt(sq_theta / kTrials), 0.15 * std::sqrt(first_sq_theta / kTrials));
+  // 1/mu: the drift of d through theta is linearised, so only the size is checked.
+  EXPECT_NEAR(std::sqrt(sq_inv_mu / kTrials), std::sqrt(inv_mu_var / kTrials),
+              0.2 * std::sqrt(inv_mu_var / kTrials));
+}
+
+TEST(BeliefFilter, PropagationGrowsTheVariancesByTheDriftAndMovesAsTheUnfilteredBelief) {
+  constexpr double kTol = 1e-15;
+  const double v = 0.5, dt = 0.05, omega = 0.4;
+  BeliefFilterParams noise;
+  WallBelief2D b{true, 0.3, 0.5};
+  b.theta_var_rad2 = 1e-3;
+  b.inv_mu_var_s2 = 2e-3;
+  const WallBelief2D plain = PropagateBelief(b, omega, v, dt);
+  const WallBelief2D filtered = PropagateBelief(b, omega, v, dt, noise);
+  EXPECT_EQ(filtered.theta_rad, plain.theta_rad);
+  EXPECT_EQ(filtered.mu_per_s, plain.mu_per_s);
+  EXPECT_NEAR(filtered.theta_var_rad2, 1e-3 + Sq(noise.theta_drift_rad_per_sqrt_s) * dt, kTol);
+  EXPECT_NEAR(filtered.inv_mu_var_s2,
+              2e-3 + Sq(std::cos(0.3) * dt) * 1e-3 + Sq(noise.inv_mu_drift_s_per_sqrt_s) * dt, kTol);
+  // A theta error e turns into a 1/mu error -cos(theta) dt e: the covariance that carries it.
+  EXPECT_NEAR(filtered.theta_inv_mu_cov_rad_s, -std::cos(0.3) * dt * 1e-3, kTol);
+  // An unfiltered belief (zero variances) stays unfiltered.
+  const WallBelief2D last_fit{true, 0.3, 0.5};
+  EXPECT_EQ(PropagateBelief(last_fit, omega, v, dt, noise).theta_var_rad2, 0.0);
+}
+
+TEST(BeliefFilter, RejectsAnOutlierAndRestartsOnAnotherWallOnlyAfterEnoughFitsInARow) {
+  WallFollower2DParams p;
+  p.belief_filter = true;
+  const WallFollower2D wf(p);
+  const BeliefFilterParams& f = p.belief_filter_params;
+  WallBelief2D b{};
+  for (int k = 0; k < 50; ++k) b = wf.NextBelief(FitCommand(0.1, 0.5, 1.0), b);
+  ASSERT_NEAR(b.theta_rad, 0.1, 1e-12);
+  ASSERT_NEAR(b.theta_var_rad2, Sq(f.theta_sigma_rad) / 50, 1e-12);
+  // The next wall, a quarter turn away, seen with full coverage: kept out of the mean,
+  // counted, and taken only at the reset_after-th fit in a row.
+  const double other = 0.1 + kPi / 2;
+  WallBelief2D c = b;
+  for (int k = 1; k < f.reset_after; ++k) {
+    c = wf.NextBelief(FitCommand(other, 0.8, 1.0), c);
+    EXPECT_EQ(c.theta_rad, b.theta_rad) << k;
+    EXPECT_EQ(c.rejected_in_a_row, k);
+  }
+  c = wf.NextBelief(FitCommand(other, 0.8, 1.0), c);
+  EXPECT_NEAR(c.theta_rad, other, 1e-12);
+  EXPECT_NEAR(c.mu_per_s, 0.8, 1e-12);
+  EXPECT_NEAR(c.theta_var_rad2, Sq(f.theta_sigma_rad), 1e-15);
+  EXPECT_EQ(c.rejected_in_a_row, 0);
+  // A fit inside the gate clears the count; thin fits outside it never restart.
+  WallBelief2D d = wf.NextBelief(FitCommand(other, 0.8, 1.0), b);
+  d = wf.NextBelief(FitCommand(0.1, 0.5, 1.0), d);
+  EXPECT_EQ(d.rejected_in_a_row, 0);
+  for (int k = 0; k < 3 * f.reset_after; ++k) {
+    d = wf.NextBelief(FitCommand(other, 0.8, 0.5 * f.reset_coverage), d);
+  }
+  EXPECT_NEAR(d.theta_rad, 0.1, 1e-12);
+  EXPECT_EQ(d.rejected_in_a_row, 0);
 }
 
 }  // namespace
