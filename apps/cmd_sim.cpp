@@ -23,8 +23,8 @@ struct SimArgs {
                       flow = "dis-fast", flow_threads = "1", image_noise = "0",
                       gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on",
                       antipode = "auto", hold_coverage = "0", mu_drop = "auto",
-                      far_fit = "auto", no_data = "straight", side_hold_coverage = "auto",
-                      belief_coverage = "0";
+                      far_fit = "auto", no_data = "auto", side_hold_coverage = "auto",
+                      belief_coverage = "auto", belief_filter = "auto";
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -99,11 +99,18 @@ void Run(const SimArgs& a) {
   c.limit_mu_drop = a.mu_drop != "free";
   if (a.mu_drop != "auto") c.lambda_on_regulated_mu = a.mu_drop == "limit-lambda";
   if (a.far_fit != "auto") c.far_fit_ratio = loop::ParseFinite(a.far_fit, "--far-fit");
-  c.no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
+  if (a.no_data != "auto") c.no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
   if (a.side_hold_coverage != "auto") {
     c.side_hold_coverage = loop::ParseFinite(a.side_hold_coverage, "--side-hold-coverage");
   }
-  c.belief_min_coverage = loop::ParseFinite(a.belief_coverage, "--belief-coverage");
+  if (a.belief_coverage != "auto") {
+    c.belief_min_coverage = loop::ParseFinite(a.belief_coverage, "--belief-coverage");
+  }
+  if (a.belief_filter != "auto" && a.belief_filter != "on" && a.belief_filter != "off") {
+    throw std::invalid_argument("--belief-filter: expected auto, on or off, got '" +
+                                a.belief_filter + "'");
+  }
+  if (a.belief_filter != "auto") c.belief_filter = a.belief_filter == "on";
 
   loop::SimRunOptions o;
   o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
@@ -222,7 +229,7 @@ void AddSimCommand(CLI::App& app) {
                   "With --missing-flow on and no usable sample: straight (q = 0), fit (q from "
                   "the single-wall fit of the valid samples), belief (steer on the believed wall), away "
                   "(blind, never turn toward the believed wall: its law where that turns away, "
-                  "else q = 0)")
+                  "else q = 0), or auto (rendered: belief, ideal: straight)")
       ->capture_default_str();
   sub->add_option("--side-hold-coverage", a->side_hold_coverage,
                   "With --missing-flow on: below this fit coverage the left/right switch keeps "
@@ -230,7 +237,14 @@ void AddSimCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--belief-coverage", a->belief_coverage,
                   "With --missing-flow on: fits below this coverage do not replace the believed "
-                  "wall, which is dead-reckoned instead (0: every fit does)")
+                  "wall, which is dead-reckoned instead (0: every fit does; auto: 0.1 rendered, "
+                  "0 ideal)")
+      ->capture_default_str();
+  sub->add_option("--belief-filter", a->belief_filter,
+                  "With --missing-flow on: on averages the fits into the believed wall (a "
+                  "Kalman filter weighting each by its coverage, restarted on another wall), "
+                  "off keeps the last one, auto: on rendered, off ideal (docs/closed-loop.md, "
+                  "\"Fix 5\")")
       ->capture_default_str();
   sub->add_flag("--video", a->video,
                 "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");

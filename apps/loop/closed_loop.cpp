@@ -188,24 +188,23 @@ control::WallFollower2DParams FollowerParams(const SimConfig& c) {
   p.limit_mu_drop = c.limit_mu_drop;
   p.lambda_on_regulated_mu = p.limit_mu_drop && c.lambda_on_regulated_mu.value_or(rendered);
   p.far_fit_ratio = c.far_fit_ratio.value_or(rendered ? kRenderedFarFitRatio : 0.0);
-  p.no_data = c.no_data;
+  p.no_data = c.no_data.value_or(rendered ? kRenderedNoData : control::NoDataAction::kStraight);
   p.side_hold_coverage =
       c.side_hold_coverage.value_or(rendered ? kRenderedSideHoldCoverage : 0.0);
-  p.belief_min_coverage = c.belief_min_coverage;
+  p.belief_min_coverage = c.belief_min_coverage.value_or(rendered ? kRenderedBeliefCoverage : 0.0);
+  p.belief_filter = c.belief_filter.value_or(rendered);
   return p;
 }
 
 void ValidateSimConfig(const SimConfig& c) {
   ResolveAntipodePolicy(c);  // Throws naming --antipode.
-  for (const auto& [value, option] : {std::pair{c.hold_coverage, "--hold-coverage"},
-                                      std::pair{c.belief_min_coverage, "--belief-coverage"}}) {
-    RequireNonNegative(value, option);
-    if (value > 1.0) {
-      throw std::invalid_argument(fmt::format("{}: must be in [0, 1], got {}", option, value));
-    }
+  RequireNonNegative(c.hold_coverage, "--hold-coverage");
+  if (c.hold_coverage > 1.0) {
+    throw std::invalid_argument(fmt::format("--hold-coverage: must be in [0, 1], got {}", c.hold_coverage));
   }
   for (const auto& [value, option] : {std::pair{c.far_fit_ratio, "--far-fit"},
-                                      std::pair{c.side_hold_coverage, "--side-hold-coverage"}}) {
+                                      std::pair{c.side_hold_coverage, "--side-hold-coverage"},
+                                      std::pair{c.belief_min_coverage, "--belief-coverage"}}) {
     if (!value) continue;
     RequireNonNegative(*value, option);
     if (*value > 1.0) {
@@ -366,7 +365,7 @@ StepRecord ClosedLoop2D::Step() {
   state_ = impl_->unicycle.Step(state_, rec.command.yaw_rate_rad_per_s, dt_s_);
   belief_ = control::PropagateBelief(impl_->follower.NextBelief(rec.command, belief_),
                                      rec.command.yaw_rate_rad_per_s, config_.speed_m_per_s,
-                                     dt_s_);
+                                     dt_s_, impl_->follower.params().belief_filter_params);
   belief_.mu_floor_per_s =
       rec.command.flow_available ? control::MuFloorAfter(rec.command.mu_regulation_per_s, dt_s_)
                                  : control::MuFloorAfter(belief_.mu_floor_per_s, dt_s_);

@@ -60,13 +60,18 @@ struct SimConfig {
   /// WallFollower2DParams::far_fit_ratio with missing_flow on; unset: auto
   /// (kRenderedFarFitRatio for the rendered sensor, 0 = off for the ideal one).
   std::optional<double> far_fit_ratio;
-  /// WallFollower2DParams::no_data with missing_flow on (off: kStraight).
-  control::NoDataAction no_data = control::NoDataAction::kStraight;
+  /// WallFollower2DParams::no_data with missing_flow on (off: kStraight); unset: auto
+  /// (kRenderedNoData for the rendered sensor, kStraight for the ideal one).
+  std::optional<control::NoDataAction> no_data;
   /// WallFollower2DParams::side_hold_coverage with missing_flow on; unset: auto
   /// (kRenderedSideHoldCoverage for the rendered sensor, 0 = off for the ideal one).
   std::optional<double> side_hold_coverage;
-  /// WallFollower2DParams::belief_min_coverage with missing_flow on (0: every fit).
-  double belief_min_coverage = 0.0;
+  /// WallFollower2DParams::belief_min_coverage with missing_flow on (0: every fit);
+  /// unset: auto (kRenderedBeliefCoverage for the rendered sensor, 0 for the ideal one).
+  std::optional<double> belief_min_coverage;
+  /// WallFollower2DParams::belief_filter with missing_flow on; unset: auto (on for the
+  /// rendered sensor, off for the ideal one; docs/closed-loop.md, "Fix 5").
+  std::optional<bool> belief_filter;
   // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
   std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
   std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().
@@ -80,6 +85,11 @@ struct SimConfig {
 /// docs/closed-loop.md, "Mechanism 3": gaps, 10 seeds x 5 min, 0 contacts).
 inline constexpr double kRenderedFarFitRatio = 0.7;
 inline constexpr double kRenderedSideHoldCoverage = 0.3;
+/// The rendered loop's defaults of fix 5 (docs/closed-loop.md, "Fix 5": gaps, 10 seeds
+/// x 1 h): the filtered belief, fits of coverage >= 0.1 only (below, a fit is as often
+/// of the wall ahead as of the wall beside), and with nothing usable the law on it.
+inline constexpr double kRenderedBeliefCoverage = 0.1;
+inline constexpr control::NoDataAction kRenderedNoData = control::NoDataAction::kBelievedWall;
 
 /// Throws std::invalid_argument naming the option for any value out of range
 /// (non-finite, zero/negative speed, rate, duration, distance, radius; a

@@ -55,13 +55,15 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
   j["no_data"] = NoDataActionName(p.no_data);
   j["side_hold_coverage"] = p.side_hold_coverage;
   j["belief_min_coverage"] = p.belief_min_coverage;
+  j["belief_filter"] = p.belief_filter;
   if (c.sensor == "rendered") AddRenderedSensorJson(c, j);
   return j;
 }
 
 std::string TrajectoryHeader() {
   return "t,x,y,z,yaw,q,yaw_rate,mu,theta_r,cost,clearance,collision,valid_fraction,side,"
-         "usable_fraction,flow_available,theta_fit,fit_coverage,mu_true,theta_true,mu_regulation,held,guarded\n";
+         "usable_fraction,flow_available,theta_fit,fit_coverage,mu_true,theta_true,mu_regulation,held,guarded,"
+         "theta_belief,mu_belief\n";
 }
 
 std::string TrajectoryRow(const StepRecord& r, const WallGeometry& wall, double speed_m_per_s) {
@@ -70,13 +72,14 @@ std::string TrajectoryRow(const StepRecord& r, const WallGeometry& wall, double 
   const double mu_true = wall.valid && speed_m_per_s > 0 ? speed_m_per_s / r.clearance_m : kNaN;
   return fmt::format(
       "{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{:.6g},{},"
-      "{:.6g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
+      "{:.6g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{:.6g},{:.6g}\n",
       r.t_s, r.p_WB.x(), r.p_WB.y(), r.p_WB.z(), r.yaw_rad, c.q, c.yaw_rate_rad_per_s,
       c.mu_per_s, c.theta_ref_rad, c.cost, r.clearance_m, r.collision ? 1 : 0,
       r.valid_fraction, c.side == control::WallSide::kRight ? "right" : "left",
       c.usable_fraction, c.flow_available ? 1 : 0, c.fit.ok ? c.fit.theta_rad : kNaN,
       c.fit.coverage, mu_true, wall.valid ? wall.theta_rad : kNaN, c.mu_regulation_per_s,
-      c.held ? 1 : 0, c.guarded ? 1 : 0);
+      c.held ? 1 : 0, c.guarded ? 1 : 0, r.belief.valid ? r.belief.theta_rad : kNaN,
+      r.belief.valid ? r.belief.mu_per_s : kNaN);
 }
 
 WallGeometry NearestWall(const render::Scene& scene, const Eigen::Vector2d& p_W, double height_m,

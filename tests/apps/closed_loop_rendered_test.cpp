@@ -46,6 +46,15 @@ Flight FlyRun(const worlds::World& world, const SimConfig& c) {
 // Flies `fixed` and `before` through the world `fixed` names: the fix keeps more than
 // margin_m from every wall (the scene's clearance, ground truth) and the loop before
 // it reproduces the contact the fix was made for, so the test is not vacuous.
+/// `c` without fix 5 (docs/closed-loop.md): the last fit as the belief, every fit taken,
+/// straight on with no usable sample (the loop's defaults before it).
+SimConfig WithoutFix5(SimConfig c) {
+  c.belief_filter = false;
+  c.belief_min_coverage = 0.0;
+  c.no_data = control::NoDataAction::kStraight;
+  return c;
+}
+
 void ExpectFixPassesWhereBeforeTouched(const SimConfig& fixed, const SimConfig& before,
                                        double margin_m) {
   const worlds::World world = worlds::MakeBuiltinWorld(fixed.world);
@@ -212,7 +221,7 @@ TEST(ClosedLoopRendered, TheFollowedWallGoingTexturelessIsNotMistakenForTheFarWa
   // output; kMargin_m is far below the 0.6-0.7 m the fixed loop keeps here.
   constexpr double kMargin_m = 0.35;
   const SimConfig fixed = RenderedConfig("gaps", 14.0);
-  SimConfig before = fixed;
+  SimConfig before = WithoutFix5(fixed);
   before.antipode = "one-sided";
   before.limit_mu_drop = false;
   before.lambda_on_regulated_mu = false;
@@ -235,9 +244,30 @@ TEST(ClosedLoopRendered, TheAwayLawPassesTheWestSectionAfterTheNorthWestCorner) 
   fixed.start = Eigen::Vector3d(3.56, 8.93, -3.121);
   fixed.image_noise_grey_levels = 2.0;
   fixed.gyro_noise_rad_per_s = 0.005;
-  SimConfig before = fixed;  // The defaults: straight on when nothing is usable.
+  fixed = WithoutFix5(fixed);
+  SimConfig before = fixed;  // Fixes 1-3: straight on when nothing is usable.
   fixed.no_data = control::NoDataAction::kAwayFromBelief;
   fixed.belief_min_coverage = 0.3;
+  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
+}
+
+TEST(ClosedLoopRendered, TheFilteredBeliefHoldsTheNorthSectionWhereTheLastFitDriftsIntoIt) {
+  // docs/closed-loop.md, "Fix 5": seed 1 following the north wall east enters its
+  // textureless section (x in [5.8, 12]) at t = 47-50 s; nothing is usable there, and
+  // steering on the believed wall (--no-data belief) with the belief the last fit of
+  // coverage >= 0.3 (that fit 8-10 deg off) flies it into the wall: contact at
+  // t = 55.4 s. The same law on the filtered belief (2 deg off at the entry) keeps
+  // 0.7 m. Reference: the scene's clearance; kMargin_m is below what it keeps.
+  constexpr double kMargin_m = 0.4;
+  SimConfig fixed = RenderedConfig("gaps", 60.0);
+  fixed.image_noise_grey_levels = 2.0;
+  fixed.gyro_noise_rad_per_s = 0.005;
+  fixed.no_data = control::NoDataAction::kBelievedWall;  // The defaults of fix 5 ...
+  fixed.belief_min_coverage = 0.1;
+  fixed.belief_filter = true;
+  SimConfig before = fixed;  // ... with the last fit of coverage >= 0.3 as the belief.
+  before.belief_filter = false;
+  before.belief_min_coverage = 0.3;
   ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
 }
 
@@ -273,7 +303,7 @@ TEST(ClosedLoopRendered, TheWestSectionBeforeTheNorthWestCornerIsPassed) {
   fixed.seed = 9;
   fixed.image_noise_grey_levels = 2.0;
   fixed.gyro_noise_rad_per_s = 0.005;
-  SimConfig before = fixed;
+  SimConfig before = WithoutFix5(fixed);
   before.lambda_on_regulated_mu = false;
   before.far_fit_ratio = 0.0;
   before.side_hold_coverage = 0.0;
