@@ -381,8 +381,9 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
     }
   }
   if (f.reset_after < 1) {
-    throw std::invalid_argument("wall follower parameter belief_filter_params.reset_after must be >= 1, got " +
-                                std::to_string(f.reset_after));
+    throw std::invalid_argument(
+        "wall follower parameter belief_filter_params.reset_after must be >= 1, got " +
+        std::to_string(f.reset_after));
   }
   if (!(f.reset_coverage >= 0.0 && f.reset_coverage <= 1.0)) {
     throw std::invalid_argument(
@@ -429,7 +430,10 @@ WallBelief2D WallFollower2D::NextBelief(const Command2D& command,
       previous.inv_mu_var_s2;
   const Eigen::Vector2d nu(WrapPi(command.fit.theta_rad - previous.theta_rad),
                            inv_mu - 1.0 / previous.mu_per_s);
-  const Eigen::Matrix2d s_inv = (p + Eigen::Vector2d(r_theta, r_inv_mu).asDiagonal().toDenseMatrix()).inverse();
+  Eigen::Matrix2d s = p;  // The innovation's covariance, P + R.
+  s(0, 0) += r_theta;
+  s(1, 1) += r_inv_mu;
+  const Eigen::Matrix2d s_inv = s.inverse();
   if (nu.dot(s_inv * nu) > Square(f.gate_sigmas)) {
     WallBelief2D kept = previous;
     if (command.fit.coverage >= f.reset_coverage) ++kept.rejected_in_a_row;
