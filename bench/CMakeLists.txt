@@ -3,6 +3,6 @@ file(GLOB benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 foreach(src ${benches})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE wallflow::loop benchmark::benchmark embree
+  target_link_libraries(${name} PRIVATE wallflow::run benchmark::benchmark embree
     wallflow_warnings wallflow_build_flags)
 endforeach()

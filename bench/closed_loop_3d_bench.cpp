@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <string>
 
-#include "apps/loop/closed_loop_3d.h"
-#include "apps/loop/rendered_sphere_sensor.h"
+#include "apps/sim/closed_loop_3d.h"
+#include "apps/sim/rendered_sphere_sensor.h"
 #include "worlds/world.h"
 
 namespace {

@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "apps/loop/closed_loop.h"
+#include "apps/sim/closed_loop.h"
 #include "control/frames.h"
 #include "render/scene.h"
 #include "worlds/world.h"

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "apps/loop/rendered_sensor.h"
+#include "apps/sim/rendered_sensor.h"
 #include "render/renderer.h"
 #include "vision/derotation.h"
 #include "vision/flow_estimator.h"

@@ -276,7 +276,7 @@ struct Command2D {
 };
 
 /// The paper's controller. Stateless: Update is a pure function of the flow and the
-/// belief it is given (the caller keeps the belief, apps/loop/closed_loop.cpp).
+/// belief it is given (the caller keeps the belief, apps/sim/closed_loop.cpp).
 class WallFollower2D {
  public:
   /// Throws std::invalid_argument naming the first bad parameter and its value.

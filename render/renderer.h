@@ -169,7 +169,7 @@ class Renderer {
 };
 
 /// X_WB from position (m) and yaw, pitch, roll (rad), the convention of the
-/// command line (apps/loop/sense_run.h) and the 3D vehicle: R_WB = Rz(yaw)
+/// command line (apps/run/sense_run.h) and the 3D vehicle: R_WB = Rz(yaw)
 /// Ry(-pitch) Rx(roll), so positive pitch lifts the nose (FLU body) and positive
 /// roll lowers the right side.
 Eigen::Isometry3d BodyPose(const Eigen::Vector3d& p_WB, double yaw_rad, double pitch_rad = 0.0,

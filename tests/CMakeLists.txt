@@ -6,7 +6,7 @@ set(area_libs
   vision  wallflow::vision
   render  wallflow::render
   worlds  wallflow::worlds
-  apps    wallflow::loop)
+  apps    wallflow::cli)
 list(LENGTH area_libs n)
 math(EXPR last "${n} - 1")
 foreach(i RANGE 0 ${last} 2)

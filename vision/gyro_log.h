@@ -6,7 +6,7 @@
 /// which is what derotation of one video frame pair needs.
 ///
 /// Time: the log's own clock, seconds. A video at video time t_video was
-/// recorded at log time t_log = t_video + offset_s (apps/loop/video_run.h
+/// recorded at log time t_log = t_video + offset_s (apps/run/video_run.h
 /// estimates offset_s).
 
 #include <Eigen/Core>

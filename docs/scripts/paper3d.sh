@@ -2,7 +2,7 @@
 # Regenerates the figures and numbers of docs/paper-3d.md (a few minutes on 2 cores).
 # Usage: docs/scripts/paper3d.sh [build-dir]   (run from the repository root)
 #   paper3d_analysis: single-plane analysis and analytic flights (needs wallflow::control)
-#   paper3d_worlds:   flights in the built-in canyon and terrain (needs wallflow::loop)
+#   paper3d_worlds:   flights in the built-in canyon and terrain (needs wallflow::run)
 set -euo pipefail
 build=${1:-build-paper3d}
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DWALLFLOW_BENCHMARKS=OFF -DBUILD_TESTING=OFF >/dev/null

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "apps/loop/plots.h"
+#include "apps/io/plots.h"
 
 namespace {
 

@@ -1,5 +1,5 @@
 // Closed-loop flights of docs/paper-3d.md in the built-in "canyon" and "terrain"
-// worlds on the ideal sphere sensor (apps/loop/closed_loop_3d.h), with and without
+// worlds on the ideal sphere sensor (apps/sim/closed_loop_3d.h), with and without
 // flow noise: clearances over time (PNG) and summary numbers (stdout).
 // Built and run by docs/scripts/paper3d.sh.
 #include <opencv2/imgcodecs.hpp>
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "apps/loop/closed_loop_3d.h"
+#include "apps/sim/closed_loop_3d.h"
 #include "worlds/world.h"
 
 using namespace wallflow;

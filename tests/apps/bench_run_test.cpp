@@ -1,7 +1,7 @@
 // The sweep library of `wallflow bench`: sweep files, the run product, shards,
 // and the report's aggregates against values worked out by hand from synthetic
 // results.
-#include "apps/loop/bench_run.h"
+#include "apps/run/bench_run.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // The rendered sphere sensor (equirect -> dense flow -> gyro derotation -> sphere
 // grids of B and P) against the ideal sphere sensor at matched poses, and the 3D
 // closed loop flown on it in the built-in canyon.
-#include "apps/loop/rendered_sphere_sensor.h"
+#include "apps/sim/rendered_sphere_sensor.h"
 
 #include <gtest/gtest.h>
 
@@ -11,8 +11,8 @@
 #include <stdexcept>
 #include <tbb/global_control.h>
 
-#include "apps/loop/ideal_sphere_sensor.h"
-#include "apps/loop/sim3d_run.h"
+#include "render/ideal_sphere_sensor.h"
+#include "apps/run/sim3d_run.h"
 #include "control/terrain_follower.h"
 #include "render/renderer.h"
 #include "render/true_flow.h"
@@ -103,10 +103,10 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
   const render::Scene scene = SceneOf("canyon");
   RenderedSphereSensorParams rp;  // equirect:256x128, dis-fast, 64 x 32
   RenderedSphereSensor rendered(scene, rp);
-  IdealSphereSensorParams ip;
-  const IdealSphereSensor ideal_B(scene, ip);
+  render::IdealSphereSensorParams ip;
+  const render::IdealSphereSensor ideal_B(scene, ip);
   ip.R_BS = control::PitchFrame_R_BP();
-  const IdealSphereSensor ideal_P(scene, ip);
+  const render::IdealSphereSensor ideal_P(scene, ip);
   const ClosedLoop3DOptions o = CanyonOptions(1.0);
   const control::WallFollower3D wall(ideal_B.grid(), o.wall);
   const control::TerrainFollower terrain(ideal_P.grid(), o.terrain);
@@ -191,8 +191,8 @@ TEST(RenderedSphereSensor, UnderRotationTheDerotationIsRightAndTheErrorIsTheFlow
   const render::Scene scene = SceneOf("canyon");
   RenderedSphereSensorParams rp;
   RenderedSphereSensor rendered(scene, rp);
-  IdealSphereSensorParams ip;
-  const IdealSphereSensor ideal_B(scene, ip);
+  render::IdealSphereSensorParams ip;
+  const render::IdealSphereSensor ideal_B(scene, ip);
   const vision::CameraRig rig{vision::CameraModel::Parse(rp.camera), rp.R_BC};
   const render::RayTable rays(rig);
   vision::SphereResamplerParams sp;

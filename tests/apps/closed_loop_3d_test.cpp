@@ -1,13 +1,13 @@
 // The ideal sphere sensor against the analytic flow of a plane, and 3D closed-loop
 // flights in the built-in "plane", "canyon" and "terrain" worlds.
-#include "apps/loop/closed_loop_3d.h"
+#include "apps/sim/closed_loop_3d.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "apps/loop/ideal_sphere_sensor.h"
+#include "render/ideal_sphere_sensor.h"
 #include "control/single_plane.h"
 #include "worlds/world.h"
 
@@ -27,13 +27,13 @@ TEST(IdealSphereSensor, GroundPlaneFlowMatchesTheAnalyticPlaneInBothFrames) {
   const control::Vehicle3DState s{Eigen::Vector3d(1.0, 2.0, 1.5), 0.7, 0.2};
   const Eigen::Matrix3d R_WB = control::Vehicle3D::Orientation_WB(s);
   for (const Eigen::Matrix3d& R_BS : {Eigen::Matrix3d(Eigen::Matrix3d::Identity()), control::PitchFrame_R_BP()}) {
-    IdealSphereSensorParams p;
+    render::IdealSphereSensorParams p;
     p.n_azimuth = 32;
     p.n_elevation = 16;
     p.R_BS = R_BS;
-    const IdealSphereSensor sensor(scene, p);
+    const render::IdealSphereSensor sensor(scene, p);
     std::mt19937_64 rng(1);
-    const IdealSphereMeasurement m = sensor.Measure(R_WB, s.p_W, Eigen::Vector3d(2.0, 0, 0), rng);
+    const render::IdealSphereMeasurement m = sensor.Measure(R_WB, s.p_W, Eigen::Vector3d(2.0, 0, 0), rng);
     const Eigen::Vector3d n_S = (R_WB * R_BS).transpose() * Eigen::Vector3d(0, 0, -1);
     const control::SphereFlow ref = control::PlaneSphereFlow(sensor.grid(), n_S, 1.5, R_BS.transpose() * Eigen::Vector3d(2.0, 0, 0));
     int compared = 0;

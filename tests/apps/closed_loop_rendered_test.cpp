@@ -2,7 +2,7 @@
 // control) as a library: bounded clearance in the corridor against its
 // analytic two-wall equilibrium, agreement with the ideal sensor's command at
 // matched poses, and bit-identical trajectories on 1 and 2 threads.
-#include "apps/loop/closed_loop.h"
+#include "apps/sim/closed_loop.h"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +12,8 @@
 #include <random>
 #include <vector>
 
-#include "apps/loop/ideal_sensor.h"
-#include "apps/loop/rendered_sensor.h"
+#include "render/ideal_sensor.h"
+#include "apps/sim/rendered_sensor.h"
 #include "render/renderer.h"
 #include "worlds/world.h"
 
@@ -116,7 +116,7 @@ TEST(ClosedLoopRendered, CommandAgreesWithTheIdealSensorAtMatchedPoses) {
   rp.camera = c.camera;
   rp.flow_method = c.flow_method;
   RenderedSensor2D rendered(scene, rp);
-  IdealSensor2D ideal(scene, IdealSensorParams{c.bearings, 0.0, 0.0});
+  render::IdealSensor2D ideal(scene, render::IdealSensorParams{c.bearings, 0.0, 0.0});
   control::WallFollower2DParams fp;
   fp.mu_ref_per_s = c.speed_m_per_s / c.distance_m;
   fp.side = control::WallSide::kLeft;
@@ -137,7 +137,7 @@ TEST(ClosedLoopRendered, CommandAgreesWithTheIdealSensorAtMatchedPoses) {
       const RenderedMeasurement m = rendered.Measure(X0, X1, w, dt);
       const Eigen::Isometry3d Xmid = RenderedSensor2D::MovedPose(X0, v, w, dt / 2);
       std::mt19937_64 rng(1);
-      const IdealMeasurement truth = ideal.Measure(Xmid.linear(), Xmid.translation(), v, rng);
+      const render::IdealMeasurement truth = ideal.Measure(Xmid.linear(), Xmid.translation(), v, rng);
       const auto qi = follower_ideal.Update(truth.flow);
       const auto qr = follower_rendered.Update(m.flow);
       ASSERT_TRUE(qr.flow_available);

@@ -1,6 +1,6 @@
 // The closed loop as a library: bounded clearance in the corridor, exact
 // determinism (seed, thread count), collision counting and start validation.
-#include "apps/loop/closed_loop.h"
+#include "apps/sim/closed_loop.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "apps/loop/plots.h"
-#include "apps/loop/sim_run.h"
+#include "apps/io/plots.h"
+#include "apps/run/sim_run.h"
 #include "worlds/world.h"
 
 namespace wallflow::loop {

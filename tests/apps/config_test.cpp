@@ -1,6 +1,6 @@
 // --config YAML and key=value: flattening, precedence order, and errors that
 // name the file and line of an unknown or malformed setting.
-#include "apps/loop/config.h"
+#include "apps/cli/config.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

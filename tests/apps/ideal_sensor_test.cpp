@@ -1,14 +1,14 @@
 // The ideal sensor against the closed form of a single infinite wall:
 // flow = (v/d) sin(a) sin(a + theta) on the rays that hit it, zero (valid)
 // on the rays that escape, invalid on textureless material.
-#include "apps/loop/ideal_sensor.h"
+#include "render/ideal_sensor.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "apps/loop/sense_run.h"
+#include "apps/run/sense_run.h"
 #include "control/frames.h"
 #include "worlds/world.h"
 
@@ -50,7 +50,7 @@ TEST(IdealSensor, LongWallMatchesClosedFormAtEveryBearing) {
   // it escapes (flow 0).
   const worlds::World world = worlds::MakeBuiltinWorld("long_wall");
   const render::Scene scene(world.meshes, world.materials);
-  const IdealSensor2D sensor(scene, IdealSensorParams{80, 0.0, 0.0});
+  const render::IdealSensor2D sensor(scene, render::IdealSensorParams{80, 0.0, 0.0});
   std::mt19937_64 rng(1);
   for (double d : {0.5, 1.0, 3.0}) {
     for (double theta : {0.0, 0.3, 1.2, -0.7, 2.5}) {
@@ -78,7 +78,7 @@ TEST(IdealSensor, LongWallMatchesClosedFormAtEveryBearing) {
 TEST(IdealSensor, TexturelessInvalidEscapedValidZero) {
   const worlds::World world = WallWorld(1.0, 50.0, true);
   const render::Scene scene(world.meshes, world.materials);
-  const IdealSensor2D sensor(scene, IdealSensorParams{40, 0.0, 0.0});
+  const render::IdealSensor2D sensor(scene, render::IdealSensorParams{40, 0.0, 0.0});
   std::mt19937_64 rng(1);
   const auto m = sensor.Measure(Yaw(0.0), {0, 0, 1}, {1, 0, 0}, rng);
   for (std::size_t i = 0; i < m.flow.size(); ++i) {
@@ -98,8 +98,8 @@ TEST(IdealSensor, RelativeNoiseHasRequestedSigma) {
   // (16000 draws) is within 3 % of sigma (standard error 1/sqrt(2*16000) = 0.6 %).
   const worlds::World world = WallWorld(1.0, 1e4, false);
   const render::Scene scene(world.meshes, world.materials);
-  const IdealSensor2D exact(scene, IdealSensorParams{80, 0.0, 0.0});
-  const IdealSensor2D noisy(scene, IdealSensorParams{80, 0.0, 0.116});
+  const render::IdealSensor2D exact(scene, render::IdealSensorParams{80, 0.0, 0.0});
+  const render::IdealSensor2D noisy(scene, render::IdealSensorParams{80, 0.0, 0.116});
   std::mt19937_64 rng(42);
   const auto m0 = exact.Measure(Yaw(0.0), {0, 0, 1}, {1, 0, 0}, rng);
   double mean_abs = 0;
@@ -125,7 +125,7 @@ TEST(IdealSensor, RaysFollowTheBodyAttitude) {
   // so every sample is an escaped ray, valid with zero flow.
   const worlds::World world = WallWorld(1.0, 1e4, false);
   const render::Scene scene(world.meshes, world.materials);
-  const IdealSensor2D sensor(scene, IdealSensorParams{8, 0.0, 0.0});
+  const render::IdealSensor2D sensor(scene, render::IdealSensorParams{8, 0.0, 0.0});
   std::mt19937_64 rng(1);
   const auto m =
       sensor.Measure(RotationFromYawPitchRoll(0.0, 0.0, kPi / 2), {0, 0, 1}, {1, 0, 0}, rng);
@@ -140,10 +140,10 @@ TEST(IdealSensor, RaysFollowTheBodyAttitude) {
 TEST(IdealSensor, RejectsBadParams) {
   const worlds::World world = WallWorld(1.0, 10.0, false);
   const render::Scene scene(world.meshes, world.materials);
-  EXPECT_THROW(IdealSensor2D(scene, IdealSensorParams{10, 0, 0}), std::invalid_argument);
-  EXPECT_THROW(IdealSensor2D(scene, IdealSensorParams{80, -1, 0}), std::invalid_argument);
-  EXPECT_THROW(IdealSensor2D(scene, IdealSensorParams{80, 0, NAN}), std::invalid_argument);
-  EXPECT_THROW(IdealSensor2D(scene, IdealSensorParams{80, 0.1, 0.1}), std::invalid_argument);
+  EXPECT_THROW(render::IdealSensor2D(scene, render::IdealSensorParams{10, 0, 0}), std::invalid_argument);
+  EXPECT_THROW(render::IdealSensor2D(scene, render::IdealSensorParams{80, -1, 0}), std::invalid_argument);
+  EXPECT_THROW(render::IdealSensor2D(scene, render::IdealSensorParams{80, 0, NAN}), std::invalid_argument);
+  EXPECT_THROW(render::IdealSensor2D(scene, render::IdealSensorParams{80, 0.1, 0.1}), std::invalid_argument);
 }
 
 }  // namespace

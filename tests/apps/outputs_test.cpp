@@ -1,5 +1,5 @@
 // Outputs appear whole or not at all.
-#include "apps/loop/outputs.h"
+#include "apps/io/outputs.h"
 
 #include <gtest/gtest.h>
 

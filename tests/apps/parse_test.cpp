@@ -1,6 +1,6 @@
 // Durations, angles, lists and bearing ranges: SI values against hand
 // conversions, and errors that name the option and the value.
-#include "apps/loop/parse.h"
+#include "apps/io/parse.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -17,7 +17,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "apps/loop/qcurve3d_run.h"
+#include "apps/run/qcurve3d_run.h"
 #include "control/frames.h"
 
 namespace wallflow::loop {

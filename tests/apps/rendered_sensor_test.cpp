@@ -1,7 +1,7 @@
 // The rendered sensor end to end in built-in worlds: render two frames,
 // estimate, derotate, resample, and compare with the ideal sensor (exact
 // ray-cast flow, vision/motion_field.h) at the same pose and velocity.
-#include "apps/loop/rendered_sensor.h"
+#include "apps/sim/rendered_sensor.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <random>
 
-#include "apps/loop/ideal_sensor.h"
+#include "render/ideal_sensor.h"
 #include "tests/apps/circle_compare.h"
 #include "control/single_wall.h"
 #include "control/wall_follower_2d.h"
@@ -37,7 +37,7 @@ TEST(RenderedSensor2D, CorridorCircleFlowMatchesIdealWithinTenPercent) {
   p.camera = "equirect:512x256";
   p.flow_method = "dis-medium";
   RenderedSensor2D sensor(s.scene, p);
-  IdealSensor2D ideal(s.scene, {80, 0.0, 0.0});
+  render::IdealSensor2D ideal(s.scene, {80, 0.0, 0.0});
   std::mt19937_64 rng(1);
   const control::CircleFlow truth = ideal.Measure(X_WB0.linear(), X_WB0.translation(), v, rng).flow;
   for (double yaw_rate : {0.0, 0.5}) {

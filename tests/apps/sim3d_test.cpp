@@ -12,8 +12,8 @@
 #include <unistd.h>
 #include <vector>
 
-#include "apps/loop/qcurve3d_run.h"
-#include "apps/loop/sim3d_run.h"
+#include "apps/run/qcurve3d_run.h"
+#include "apps/run/sim3d_run.h"
 #include "control/frames.h"
 #include "worlds/world.h"
 

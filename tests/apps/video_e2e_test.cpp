@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "apps/loop/video_reader.h"
+#include "apps/io/video_reader.h"
 #include "cli_harness.h"
 
 namespace wallflow::testing {

@@ -5,7 +5,7 @@
 // the gyro's. Properties with margins, not copied outputs (docs/video.md has the
 // measured figures: reduction x3.8 over the clip, x4.7 in the turn, 90 % of
 // the flow explained, flow/gyro scale 1.03).
-#include "apps/loop/video_run.h"
+#include "apps/run/video_run.h"
 
 #include <gtest/gtest.h>
 

@@ -3,9 +3,9 @@
 // varying yaw rate; the frames are written as a lossless video and the yaw rate
 // as a gyro CSV (columns in a permuted, signed axis order, on a clock shifted
 // by a known offset). RunVideo must find the offset, and its q must agree with
-// the rendered sensor's q (apps/loop/rendered_sensor.h, exact rotation between
+// the rendered sensor's q (apps/sim/rendered_sensor.h, exact rotation between
 // the same two poses) frame pair by frame pair.
-#include "apps/loop/video_run.h"
+#include "apps/run/video_run.h"
 
 #include <gtest/gtest.h>
 
@@ -17,8 +17,8 @@
 
 #include <fmt/format.h>
 
-#include "apps/loop/rendered_sensor.h"
-#include "apps/loop/video_reader.h"
+#include "apps/sim/rendered_sensor.h"
+#include "apps/io/video_reader.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "worlds/world.h"

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "apps/loop/ideal_sensor.h"
-#include "apps/loop/rendered_sensor.h"
+#include "render/ideal_sensor.h"
+#include "apps/sim/rendered_sensor.h"
 #include "render/renderer.h"
 #include "render/true_flow.h"
 #include "tests/apps/circle_compare.h"
@@ -60,7 +60,7 @@ TEST_P(VisionAccuracy, Table) {
   const Eigen::Isometry3d X0 = render::BodyPose(s.world.start.p_WB, s.world.start.yaw_rad);
   const Eigen::Vector3d v(1.0, 0.0, 0.0);
   constexpr double kDt_s = 0.05;
-  IdealSensor2D ideal(s.scene, {80, 0.0, 0.0});
+  render::IdealSensor2D ideal(s.scene, {80, 0.0, 0.0});
   std::mt19937_64 rng(1);
   const control::CircleFlow truth_circle = ideal.Measure(X0.linear(), X0.translation(), v, rng).flow;
   double best = INFINITY;

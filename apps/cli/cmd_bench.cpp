@@ -1,0 +1,134 @@
+// `wallflow bench`: a sweep of sim runs (worlds x methods x noise x gaps x seeds)
+// in child processes, with results.jsonl, report.md and plot.png.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "apps/cli/commands.h"
+#include "apps/run/bench_run.h"
+#include "apps/io/outputs.h"
+#include "apps/io/progress.h"
+
+namespace wallflow::apps {
+namespace {
+
+struct BenchArgs {
+  std::string sweep, out, shard = "0/1";
+  std::size_t jobs = 0;
+  std::vector<std::string> merge;
+  bool no_progress = false, list = false;
+};
+
+/// The running binary (children are started from it, so a sweep never mixes versions).
+std::filesystem::path SelfExe() {
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("bench: cannot find the wallflow binary (/proc/self/exe)");
+  return p;
+}
+
+void Run(const BenchArgs& a) {
+  loop::BenchSpec spec = a.sweep.empty() ? loop::DefaultBenchSpec() : loop::ReadBenchSpec(a.sweep);
+  {
+    // Every key must be an option of `wallflow sim`: checked before anything runs.
+    CLI::App probe;
+    AddSimCommand(probe);
+    const CLI::App* sim = probe.get_subcommand("sim");
+    loop::CheckBenchKeys(spec, [sim](const std::string& key) {
+      return key != "help" && sim->get_option_no_throw("--" + key) != nullptr;
+    });
+  }
+  const auto shard = loop::ParseBenchShard(a.shard);
+  const auto all_runs = loop::ExpandBenchRuns(spec);
+  const auto runs = loop::SelectBenchShard(all_runs, shard);
+
+  if (a.list) {
+    for (const auto& run : runs) {
+      std::string line = std::to_string(run.index) + ":";
+      for (const auto& arg : loop::BenchRunArguments(spec, run, "OUT/runs/" + std::to_string(run.index))) {
+        line += " " + arg;
+      }
+      std::printf("%s\n", line.c_str());
+    }
+    return;
+  }
+
+  const std::filesystem::path out =
+      a.out.empty() ? loop::DefaultOutDir("bench") : std::filesystem::path(a.out);
+  if (!a.merge.empty()) {
+    std::vector<std::filesystem::path> files;
+    for (const auto& m : a.merge) {
+      files.push_back(std::filesystem::is_directory(m) ? std::filesystem::path(m) / "results.jsonl"
+                                                       : std::filesystem::path(m));
+    }
+    const auto results = loop::ReadBenchResults(files);
+    std::filesystem::create_directories(out);
+    loop::WriteBenchReport(spec, results, out, "wallflow bench (merged)");
+    std::printf("merged %zu results of %zu runs into %s: results.jsonl, report.md%s\n",
+                results.size(), all_runs.size(), out.string().c_str(),
+                spec.plot_axis.empty() ? "" : ", plot.png");
+    return;
+  }
+
+  loop::BenchOptions o;
+  o.exe = SelfExe();
+  o.out_dir = out;
+  o.jobs = a.jobs > 0 ? a.jobs : std::max(1u, std::thread::hardware_concurrency());
+  o.shard = shard;
+  o.progress = !a.no_progress && loop::ProgressBar::StderrIsTerminal();
+  loop::InstallSigintHandler();
+  o.should_stop = [] { return loop::SigintRequested(); };
+  const auto results = loop::RunBench(spec, o);
+
+  std::size_t failed = 0, with_collision = 0;
+  for (const auto& r : results) {
+    if (!r.contains("summary")) ++failed;
+    else if (r["summary"].value("collisions", 0) > 0) ++with_collision;
+  }
+  std::printf("%zu of %zu runs done (%zu failed, %zu with a collision)%s\n", results.size(),
+              runs.size(), failed, with_collision,
+              loop::SigintRequested() ? ", interrupted: run the same command again to resume" : "");
+  std::printf("outputs in %s: results.jsonl, report.md%s, runs/, logs/\n", out.string().c_str(),
+              spec.plot_axis.empty() ? "" : ", plot.png");
+  if (failed > 0) throw std::runtime_error(std::to_string(failed) + " runs failed: see report.md");
+}
+
+}  // namespace
+
+void AddBenchCommand(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "bench",
+      "Run a sweep of `wallflow sim` runs: every combination of the values listed under\n"
+      "'vary' in a YAML sweep file, with the settings under 'fixed', each in its own process\n"
+      "(--jobs at once), and report collisions and clearance grouped by all but the seed.\n"
+      "With no file: the built-in robustness sweep (ideal sensor, corner_room and gaps,\n"
+      "missing-flow on/off, relative flow noise 0-0.4, 5 seeds, 10 min each).\n"
+      "Sweep file:\n"
+      "  fixed: {sensor: ideal, duration: 10min}\n"
+      "  vary: {world: [corner_room, gaps], flow-noise-rel: [0, 0.2], seed: 1..5}\n"
+      "  plot: flow-noise-rel\n"
+      "Writes results.jsonl (one JSON line per run), report.md, plot.png, runs/NNNN/ (each\n"
+      "run's outputs) and logs/ into --out. Ctrl-C stops cleanly; the same command resumes,\n"
+      "skipping runs already complete. --shard i/N runs every N-th run (for N machines);\n"
+      "--merge DIR... combines their results.\n"
+      "Example: wallflow bench data/configs/bench_rendered.yaml --jobs 2 --out runs/b1");
+  sub->add_option("sweep", a->sweep, "Sweep file (YAML); default: the built-in robustness sweep");
+  sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
+  sub->add_option("--jobs", a->jobs, "Runs at once (default: the number of cores)");
+  sub->add_option("--shard", a->shard, "i/N: only the runs whose number is i modulo N")
+      ->capture_default_str();
+  sub->add_option("--merge", a->merge,
+                  "Merge the results.jsonl of these folders (shards) into --out instead of running")
+      ->expected(1, -1);
+  sub->add_flag("--list", a->list, "Print the runs (number and sim arguments) and exit");
+  sub->add_flag("--no-progress", a->no_progress, "No progress bar even on a terminal");
+  sub->callback([a] { Run(*a); });
+}
+
+}  // namespace wallflow::apps

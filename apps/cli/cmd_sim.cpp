@@ -1,0 +1,262 @@
+// `wallflow sim`: the 2D closed loop on the rendered or the ideal sensor.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "apps/cli/cmd_sim3d.h"
+#include "apps/cli/commands.h"
+#include "apps/io/outputs.h"
+#include "apps/io/parse.h"
+#include "apps/io/progress.h"
+#include "apps/run/sim_run.h"
+#include "worlds/world.h"
+
+namespace wallflow::apps {
+namespace {
+
+struct SimArgs {
+  std::string config, world = "corner_room", start, height = "1", duration = "60s", seed = "1",
+                      speed = "0.5", rate = "20", distance = "1", gain = "1", side = "auto",
+                      bearings = "80", flow_noise, flow_noise_rel, radius = "0.2",
+                      sensor = "rendered", out, log_every = "1", steering_gain = "2",
+                      max_yaw_rate = "0", camera = "cylinder:360x48:60",
+                      flow = "dis-fast", flow_threads = "1", image_noise = "0",
+                      gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on",
+                      antipode = "auto", hold_coverage = "0", mu_drop = "auto",
+                      far_fit = "auto", no_data = "auto", side_hold_coverage = "auto",
+                      belief_coverage = "auto", belief_filter = "auto";
+  bool no_distance_control = false, no_progress = false, no_map = false, video = false;
+};
+
+std::string WorldList() {
+  std::string s;
+  for (const auto& n : worlds::BuiltinWorldNames()) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+std::uint64_t ParseCount(const std::string& text, const char* option, bool allow_zero) {
+  const double v = loop::ParseFinite(text, option);
+  if (v != static_cast<double>(static_cast<std::uint64_t>(v < 0 ? 0 : v)) || v < 0 ||
+      (!allow_zero && v == 0) || v > 1e15) {
+    throw std::invalid_argument(std::string(option) + ": expected a " +
+                                (allow_zero ? "non-negative" : "positive") + " integer (got '" +
+                                text + "')");
+  }
+  return static_cast<std::uint64_t>(v);
+}
+
+void Run(const SimArgs& a) {
+  loop::SimConfig c;
+  c.world = a.world;
+  if (!a.start.empty()) {
+    const auto v = loop::ParseList(a.start, "--start", 3, 3, 2);
+    c.start = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  c.height_m = loop::ParseFinite(a.height, "--height");
+  c.duration_s = loop::ParseDurationS(a.duration, "--duration");
+  c.seed = ParseCount(a.seed, "--seed", true);
+  c.speed_m_per_s = loop::ParseFinite(a.speed, "--speed");
+  c.rate_hz = loop::ParseFinite(a.rate, "--rate");
+  c.distance_m = loop::ParseFinite(a.distance, "--distance");
+  c.gain_k_s = loop::ParseFinite(a.gain, "--gain");
+  c.distance_control = !a.no_distance_control;
+  c.side = loop::ParseWallSide(a.side, "--side");
+  c.bearings = ParseCount(a.bearings, "--bearings", false);
+  if (!a.flow_noise.empty()) c.flow_noise_rad_per_s = loop::ParseFinite(a.flow_noise, "--flow-noise");
+  if (!a.flow_noise_rel.empty()) {
+    c.flow_noise_rel = loop::ParseFinite(a.flow_noise_rel, "--flow-noise-rel");
+  }
+  c.radius_m = loop::ParseFinite(a.radius, "--radius");
+  c.steering_gain = loop::ParseFinite(a.steering_gain, "--steering-gain");
+  c.max_yaw_rate_rad_per_s = loop::ParseFinite(a.max_yaw_rate, "--max-yaw-rate");
+  c.sensor = a.sensor;
+  c.camera = a.camera;
+  c.flow_method = a.flow;
+  c.flow_threads = static_cast<int>(ParseCount(a.flow_threads, "--flow-threads", false));
+  c.image_noise_grey_levels = loop::ParseFinite(a.image_noise, "--image-noise");
+  c.gyro_noise_rad_per_s = loop::ParseFinite(a.gyro_noise, "--gyro-noise");
+  {
+    const auto b = loop::ParseList(a.gyro_bias, "--gyro-bias", 1, 3);
+    c.gyro_bias_rad_per_s = b.size() == 1 ? Eigen::Vector3d(0, 0, b[0])
+                                          : Eigen::Vector3d(b[0], b[1], b[2]);
+    if (b.size() == 2) throw std::invalid_argument("--gyro-bias: expected Z or X,Y,Z (rad/s), got '" + a.gyro_bias + "'");
+  }
+  if (a.missing_flow == "on") {
+    c.missing_flow = true;
+  } else if (a.missing_flow == "off") {
+    c.missing_flow = false;
+  } else {
+    throw std::invalid_argument("--missing-flow: expected on or off, got '" + a.missing_flow + "'");
+  }
+
+  c.antipode = a.antipode;
+  c.hold_coverage = loop::ParseFinite(a.hold_coverage, "--hold-coverage");
+  if (a.mu_drop != "auto" && a.mu_drop != "limit" && a.mu_drop != "free" &&
+      a.mu_drop != "limit-lambda") {
+    throw std::invalid_argument("--mu-drop: expected auto, limit, limit-lambda or free, got '" +
+                                a.mu_drop + "'");
+  }
+  c.limit_mu_drop = a.mu_drop != "free";
+  if (a.mu_drop != "auto") c.lambda_on_regulated_mu = a.mu_drop == "limit-lambda";
+  if (a.far_fit != "auto") c.far_fit_ratio = loop::ParseFinite(a.far_fit, "--far-fit");
+  if (a.no_data != "auto") c.no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
+  if (a.side_hold_coverage != "auto") {
+    c.side_hold_coverage = loop::ParseFinite(a.side_hold_coverage, "--side-hold-coverage");
+  }
+  if (a.belief_coverage != "auto") {
+    c.belief_min_coverage = loop::ParseFinite(a.belief_coverage, "--belief-coverage");
+  }
+  if (a.belief_filter != "auto" && a.belief_filter != "on" && a.belief_filter != "off") {
+    throw std::invalid_argument("--belief-filter: expected auto, on or off, got '" +
+                                a.belief_filter + "'");
+  }
+  if (a.belief_filter != "auto") c.belief_filter = a.belief_filter == "on";
+
+  loop::SimRunOptions o;
+  o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
+  o.out_dir = a.out.empty() ? loop::DefaultOutDir("sim") : std::filesystem::path(a.out);
+  o.progress = !a.no_progress && loop::ProgressBar::StderrIsTerminal();
+  o.write_map = !a.no_map;
+  o.write_video = a.video;
+  loop::InstallSigintHandler();
+  o.should_stop = [] { return loop::SigintRequested(); };
+
+  loop::ValidateSimConfig(c);
+  const auto summary = loop::RunSim(c, o);
+  std::printf("%s sensor in %s: %lld steps, %.1f s simulated in %.2f s wall (%.0f steps/s), "
+              "%lld collisions, min clearance %.3f m, rms distance error %.3f m%s\n",
+              c.sensor.c_str(), summary["world"].get<std::string>().c_str(),
+              static_cast<long long>(summary["steps"].get<std::int64_t>()),
+              summary["sim_time_s"].get<double>(), summary["wall_time_s"].get<double>(),
+              summary["steps_per_s"].get<double>(),
+              static_cast<long long>(summary["collisions"].get<std::int64_t>()),
+              summary["min_clearance_m"].get<double>(),
+              summary["rms_distance_error_m"].get<double>(),
+              summary["interrupted"].get<bool>() ? " (interrupted)" : "");
+  std::printf("outputs in %s: trajectory.csv, summary.json%s%s\n", o.out_dir.string().c_str(),
+              o.write_map ? ", map.png, clearance.png" : "", o.write_video ? ", video.mp4" : "");
+}
+
+}  // namespace
+
+void AddSimCommand(CLI::App& app) {
+  auto a = std::make_shared<SimArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "sim",
+      "Fly the paper's 2D closed loop: a unicycle at constant speed, level at --height, steered\n"
+      "by the wide-field wall follower. --sensor rendered (the default): each step renders the\n"
+      "--camera image, estimates optic flow (--flow) against the previous frame, derotates it\n"
+      "with a simulated gyro and resamples it onto --bearings directions; --sensor ideal: exact\n"
+      "translational flow at the bearings (the paper's simulator), optionally with noise.\n"
+      "With no arguments: 60 s with the rendered sensor in the built-in corner_room.\n"
+      "Writes trajectory.csv, summary.json, map.png (and video.mp4 with --video) into --out.\n"
+      "A collision is counted when the vehicle's disc (--radius) touches a wall; the vehicle then\n"
+      "bounces (heading mirrored about the wall normal, pushed out) and flies on.\n"
+      "Ctrl-C stops cleanly: the outputs hold every completed step and \"interrupted\": true.\n"
+      "Example: wallflow sim --world corridor --duration 20min --distance 1.2 --out runs/c1");
+  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  sub->add_option("--world", a->world,
+                  "Built-in world (" + WorldList() + ") or a mesh/YAML scene file")
+      ->capture_default_str();
+  sub->add_option("--start", a->start,
+                  "Start pose X,Y,YAW (m, m, rad or deg suffix); default: the world's start");
+  sub->add_option("--height", a->height, "Flight height z (m)")->capture_default_str();
+  sub->add_option("--duration", a->duration, "Simulated time: 90s, 20min, 1.5h, 12h or seconds")
+      ->capture_default_str();
+  sub->add_option("--seed", a->seed, "Seed of the flow noise (integer)")->capture_default_str();
+  sub->add_option("--speed", a->speed, "Forward speed v (m/s), > 0")->capture_default_str();
+  sub->add_option("--rate", a->rate, "Control rate (Hz)")->capture_default_str();
+  sub->add_option("--distance", a->distance,
+                  "Desired wall distance d (m); sets mu_r = speed / distance")
+      ->capture_default_str();
+  sub->add_option("--gain", a->gain, "k (s) of the distance regulation theta_r = atan(k (mu_r - mu))")
+      ->capture_default_str();
+  sub->add_flag("--no-distance-control", a->no_distance_control,
+                "Pure wall tracking: theta_r = 0 (left) or pi (right), no distance regulation");
+  sub->add_option("--side", a->side,
+                  "Wall to follow: left (theta_r = 0), right (pi), auto (the smaller E)")
+      ->capture_default_str();
+  sub->add_option("--bearings", a->bearings, "Number of bearings N (multiple of 4)")
+      ->capture_default_str();
+  sub->add_option("--flow-noise", a->flow_noise, "Gaussian flow noise sigma (rad/s)");
+  sub->add_option("--flow-noise-rel", a->flow_noise_rel,
+                  "Gaussian flow noise sigma as a fraction of the mean |flow| of each measurement "
+                  "(the paper's 0.003/0.0258 = 0.116)");
+  sub->add_option("--radius", a->radius, "Vehicle radius for collisions (m)")->capture_default_str();
+  sub->add_option("--steering-gain", a->steering_gain, "yaw rate = gain * q")->capture_default_str();
+  sub->add_option("--max-yaw-rate", a->max_yaw_rate, "Yaw-rate limit (rad/s), 0 = none")
+      ->capture_default_str();
+  sub->add_option("--sensor", a->sensor,
+                  "Flow sensor: rendered (camera + optic flow) or ideal (exact flow)")
+      ->capture_default_str();
+  sub->add_option("--camera", a->camera, "Rendered sensor: camera spec (see `wallflow render`)")
+      ->capture_default_str();
+  sub->add_option("--flow", a->flow, "Rendered sensor: optic-flow method")->capture_default_str();
+  sub->add_option("--flow-threads", a->flow_threads, "Rendered sensor: OpenCV threads of the flow")
+      ->capture_default_str();
+  sub->add_option("--image-noise", a->image_noise,
+                  "Rendered sensor: Gaussian noise on each frame (8-bit grey levels)")
+      ->capture_default_str();
+  sub->add_option("--gyro-noise", a->gyro_noise,
+                  "Rendered sensor: gyro white noise per axis and reading (rad/s)")
+      ->capture_default_str();
+  sub->add_option("--gyro-bias", a->gyro_bias,
+                  "Rendered sensor: constant gyro bias, Z or X,Y,Z (rad/s, body frame)")
+      ->capture_default_str();
+  sub->add_option("--missing-flow", a->missing_flow,
+                  "on: mask samples without flow (Section 3 controller); off: feed them as zero flow")
+      ->capture_default_str();
+  sub->add_option("--antipode", a->antipode,
+                  "kappa with one member of a pair unmeasured: auto, both, one-sided, believed "
+                  "(docs/closed-loop.md)")
+      ->capture_default_str();
+  sub->add_option("--hold-coverage", a->hold_coverage,
+                  "With --missing-flow on: below this single-wall fit coverage the controller "
+                  "steers on its believed wall (0: never)")
+      ->capture_default_str();
+  sub->add_option("--mu-drop", a->mu_drop,
+                  "With --missing-flow on: limit (distance regulation on mu bounded by d' <= d + v dt), "
+                  "limit-lambda (lambda normalised by it too), free, or auto (rendered: "
+                  "limit-lambda, ideal: limit)")
+      ->capture_default_str();
+  sub->add_option("--far-fit", a->far_fit,
+                  "With --missing-flow on: a fit whose mu is below this times the kinematic floor "
+                  "is of a farther wall: keep the believed side and belief (0: off; auto: 0.7 "
+                  "rendered, 0 ideal)")
+      ->capture_default_str();
+  sub->add_option("--no-data", a->no_data,
+                  "With --missing-flow on and no usable sample: straight (q = 0), fit (q from "
+                  "the single-wall fit of the valid samples), belief (steer on the believed wall), away "
+                  "(blind, never turn toward the believed wall: its law where that turns away, "
+                  "else q = 0), or auto (rendered: belief, ideal: straight)")
+      ->capture_default_str();
+  sub->add_option("--side-hold-coverage", a->side_hold_coverage,
+                  "With --missing-flow on: below this fit coverage the left/right switch keeps "
+                  "the believed side (0: off; auto: 0.3 rendered, 0 ideal)")
+      ->capture_default_str();
+  sub->add_option("--belief-coverage", a->belief_coverage,
+                  "With --missing-flow on: fits below this coverage do not replace the believed "
+                  "wall, which is dead-reckoned instead (0: every fit does; auto: 0.1 rendered, "
+                  "0 ideal)")
+      ->capture_default_str();
+  sub->add_option("--belief-filter", a->belief_filter,
+                  "With --missing-flow on: on averages the fits into the believed wall (a "
+                  "Kalman filter weighting each by its coverage, restarted on another wall), "
+                  "off keeps the last one, auto: on rendered, off ideal (docs/closed-loop.md, "
+                  "\"Fix 5\")")
+      ->capture_default_str();
+  sub->add_flag("--video", a->video,
+                "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");
+  sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
+  sub->add_option("--log-every", a->log_every, "Write every n-th step to trajectory.csv")
+      ->capture_default_str();
+  sub->add_flag("--no-progress", a->no_progress, "No progress bar even on a terminal");
+  sub->add_flag("--no-map", a->no_map, "Skip map.png");
+  const auto run_3d = AddSim3DOptions(sub);  // --controller 3d (apps/cli/cmd_sim3d.h)
+  sub->callback([a, run_3d] {
+    if (!run_3d()) Run(*a);
+  });
+}
+
+}  // namespace wallflow::apps

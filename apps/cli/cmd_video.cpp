@@ -1,0 +1,115 @@
+// `wallflow video`: recorded video + camera model + gyro CSV -> commands.csv,
+// overlay.mp4, summary.json (apps/run/video_run.h does the work).
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "apps/cli/commands.h"
+#include "apps/sim/closed_loop.h"
+#include "apps/io/outputs.h"
+#include "apps/io/parse.h"
+#include "apps/run/video_run.h"
+#include "vision/flow_estimator.h"
+
+namespace wallflow::apps {
+namespace {
+
+struct VideoArgs {
+  std::string config, video, camera, gyro, gyro_axes = loop::kGoProHero5GyroAxes, time_offset = "auto",
+                                           offset_search = "1", flow = "dis-fast", bearings = "80",
+                                           side = "auto", mu_ref, max_frames = "0", out;
+  bool no_overlay = false, no_progress = false;
+};
+
+void Run(const VideoArgs& a) {
+  loop::VideoConfig c;
+  c.video = a.video;
+  c.camera = a.camera;
+  c.gyro = a.gyro;
+  c.gyro_axes = a.gyro_axes;
+  if (a.time_offset != "auto") {
+    c.time_offset_s = loop::ParseFinite(a.time_offset, "--time-offset");
+  }
+  c.offset_search_s = loop::ParseFinite(a.offset_search, "--offset-search");
+  if (!(c.offset_search_s >= 0)) {
+    throw std::invalid_argument("--offset-search: must be >= 0 s (got '" + a.offset_search + "')");
+  }
+  c.flow_method = a.flow;
+  const double n = loop::ParseFinite(a.bearings, "--bearings");
+  if (n < 4 || n != static_cast<double>(static_cast<long long>(n)) ||
+      static_cast<long long>(n) % 4 != 0 || n > 1e6) {
+    throw std::invalid_argument("--bearings: must be a positive multiple of 4 (got '" + a.bearings + "')");
+  }
+  c.circle.bearings = static_cast<std::size_t>(n);
+  c.follower.side = loop::ParseWallSide(a.side, "--side");
+  if (a.mu_ref.empty()) {
+    c.follower.distance_control = false;
+  } else {
+    c.follower.distance_control = true;
+    c.follower.mu_ref_per_s = loop::ParseFinite(a.mu_ref, "--mu-ref");
+    if (!(c.follower.mu_ref_per_s > 0)) {
+      throw std::invalid_argument("--mu-ref: must be > 0 1/s (got '" + a.mu_ref + "')");
+    }
+  }
+  const double mf = loop::ParseFinite(a.max_frames, "--max-frames");
+  if (mf < 0 || mf != static_cast<double>(static_cast<long long>(mf))) {
+    throw std::invalid_argument("--max-frames: expected a non-negative integer (got '" + a.max_frames + "')");
+  }
+  c.max_frames = static_cast<std::int64_t>(mf);
+  c.overlay = !a.no_overlay;
+  c.progress = !a.no_progress;
+  const std::filesystem::path out_dir =
+      a.out.empty() ? loop::DefaultOutDir("video") : std::filesystem::path(a.out);
+  loop::OutputDir out(out_dir);
+  const loop::VideoResult r = loop::RunVideo(c, out);
+  out.Commit();
+  std::printf(
+      "%s: %zu frame pairs, time offset %.4f s (%s, gyro explains %.1f %% of the flow), rotation %.3f -> "
+      "%.3f rad/s RMS after derotation (x%.2f), %.1f pairs/s\n",
+      out_dir.string().c_str(), r.steps.size(), r.offset.offset_s, r.offset.estimated ? "estimated" : "given",
+      100 * r.offset.explained_fraction, r.rms_rotation_before_rad_per_s, r.rms_rotation_after_rad_per_s,
+      r.rotation_reduction_factor, r.frames_per_s);
+}
+
+}  // namespace
+
+void AddVideoCommand(CLI::App& app) {
+  auto a = std::make_shared<VideoArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "video",
+      "Process a recorded video with its gyro log: dense flow of every frame pair, derotation\n"
+      "with the gyro integrated over the frame interval, the circle of bearings in the body's\n"
+      "horizontal plane (bearings out of view are missing flow), and the 2D wall follower.\n"
+      "Writes commands.csv, summary.json and overlay.mp4 into --out (docs/video.md).\n"
+      "Example: wallflow video --video data/gopro/karma.mp4 \\\n"
+      "           --camera kb:data/cameras/gopro_hero5_wide_854x480.yaml \\\n"
+      "           --gyro data/gopro/karma-gyro.csv --out runs/karma");
+  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  sub->add_option("--video", a->video, "Video file (MP4, MKV, ...; decoded with FFmpeg)")->required();
+  sub->add_option("--camera", a->camera, "Camera spec of the video (its size must be the video's)")
+      ->required();
+  sub->add_option("--gyro", a->gyro, "Gyro CSV: t_s,c0,c1,c2 (s, rad/s), optional header")->required();
+  sub->add_option("--gyro-axes", a->gyro_axes,
+                  "Camera axis (FLU: x forward, y left, z up) of each CSV column, signed;\n"
+                  "default: GoPro HERO5 (docs/video.md)")
+      ->capture_default_str();
+  sub->add_option("--time-offset", a->time_offset,
+                  "Gyro log time minus video time (s), or auto (estimated from the clip)")
+      ->capture_default_str();
+  sub->add_option("--offset-search", a->offset_search, "auto: search offsets within +-S seconds of 0")
+      ->capture_default_str();
+  std::string methods;
+  for (const auto& m : vision::FlowMethodNames()) methods += (methods.empty() ? "" : ", ") + m;
+  sub->add_option("--flow", a->flow, "Flow method: " + methods)->capture_default_str();
+  sub->add_option("--bearings", a->bearings, "Number of bearings N (multiple of 4)")->capture_default_str();
+  sub->add_option("--side", a->side, "left, right or auto")->capture_default_str();
+  sub->add_option("--mu-ref", a->mu_ref, "Desired v/d (1/s): enables distance regulation in theta_r");
+  sub->add_option("--max-frames", a->max_frames, "Process at most N frames (0: all)")->capture_default_str();
+  sub->add_flag("--no-overlay", a->no_overlay, "Do not write overlay.mp4");
+  sub->add_flag("--no-progress", a->no_progress, "No progress bar");
+  sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
+  sub->callback([a] { Run(*a); });
+}
+
+}  // namespace wallflow::apps

@@ -1,0 +1,165 @@
+#include "apps/io/parse.h"
+
+#include <charconv>
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+#include <stdexcept>
+
+namespace wallflow::loop {
+namespace {
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+bool EndsWith(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+[[noreturn]] void Fail(std::string_view option, std::string_view text, std::string_view why) {
+  throw std::invalid_argument(fmt::format("{}: {} (got '{}')", option, why, text));
+}
+
+// Parses the whole of s as a double; nullopt-like failure via bool.
+bool ParseWhole(std::string_view s, double& value) {
+  s = Trim(s);
+  if (s.empty()) return false;
+  if (s.front() == '+') s.remove_prefix(1);
+  const char* end = s.data() + s.size();
+  const auto [ptr, ec] = std::from_chars(s.data(), end, value);
+  return ec == std::errc() && ptr == end;
+}
+
+}  // namespace
+
+double ParseFinite(std::string_view text, std::string_view option) {
+  double v = 0.0;
+  if (!ParseWhole(text, v)) Fail(option, text, "expected a number");
+  if (!std::isfinite(v)) Fail(option, text, "must be finite");
+  return v;
+}
+
+double ParseDurationS(std::string_view text, std::string_view option) {
+  std::string_view s = Trim(text);
+  double scale = 1.0;
+  // Longest suffix first: "min" before "s"-free forms, "ms" is not offered.
+  if (EndsWith(s, "min")) {
+    scale = 60.0;
+    s.remove_suffix(3);
+  } else if (EndsWith(s, "h")) {
+    scale = 3600.0;
+    s.remove_suffix(1);
+  } else if (EndsWith(s, "s")) {
+    s.remove_suffix(1);
+  }
+  double v = 0.0;
+  if (!ParseWhole(s, v)) {
+    Fail(option, text, "expected a duration such as 90s, 20min, 1.5h or plain seconds");
+  }
+  if (!std::isfinite(v)) Fail(option, text, "duration must be finite");
+  if (!(v > 0.0)) Fail(option, text, "duration must be > 0");
+  return v * scale;
+}
+
+double ParseAngleRad(std::string_view text, std::string_view option) {
+  std::string_view s = Trim(text);
+  double v = 0.0;
+  if (EndsWith(s, "deg")) {
+    s.remove_suffix(3);
+    if (!ParseWhole(s, v)) Fail(option, text, "expected an angle such as 90deg, 1.57, 3pi/2");
+    v *= std::numbers::pi / 180.0;
+  } else if (const auto p = s.find("pi"); p != std::string_view::npos) {
+    const std::string_view before = Trim(s.substr(0, p));
+    std::string_view after = Trim(s.substr(p + 2));
+    double factor = 1.0;
+    if (!before.empty()) {
+      if (before == "-") {
+        factor = -1.0;
+      } else if (!ParseWhole(before, factor)) {
+        Fail(option, text, "expected an angle such as 90deg, 1.57, 3pi/2");
+      }
+    }
+    double divisor = 1.0;
+    if (!after.empty()) {
+      if (after.front() != '/') Fail(option, text, "expected an angle such as 90deg, 1.57, 3pi/2");
+      after.remove_prefix(1);
+      if (!ParseWhole(after, divisor) || divisor == 0.0) {
+        Fail(option, text, "expected an angle such as 90deg, 1.57, 3pi/2");
+      }
+    }
+    v = factor * std::numbers::pi / divisor;
+  } else if (!ParseWhole(s, v)) {
+    Fail(option, text, "expected an angle such as 90deg, 1.57, 3pi/2");
+  }
+  if (!std::isfinite(v)) Fail(option, text, "angle must be finite");
+  return v;
+}
+
+std::vector<double> ParseList(std::string_view text, std::string_view option,
+                              std::size_t min_count, std::size_t max_count,
+                              std::size_t angle_from) {
+  std::vector<double> out;
+  std::string_view rest = text;
+  while (true) {
+    const auto comma = rest.find(',');
+    const std::string_view item = rest.substr(0, comma);
+    const std::string item_option = fmt::format("{} (item {})", option, out.size() + 1);
+    if (Trim(item).empty()) Fail(option, text, "empty list item");
+    out.push_back(out.size() >= angle_from ? ParseAngleRad(item, item_option)
+                                           : ParseFinite(item, item_option));
+    if (comma == std::string_view::npos) break;
+    rest = rest.substr(comma + 1);
+  }
+  if (out.size() < min_count || out.size() > max_count) {
+    Fail(option, text,
+         min_count == max_count
+             ? fmt::format("expected {} comma-separated values, got {}", min_count, out.size())
+             : fmt::format("expected {} to {} comma-separated values, got {}", min_count,
+                           max_count, out.size()));
+  }
+  return out;
+}
+
+std::vector<std::pair<double, double>> ParseRanges(std::string_view text,
+                                                   std::string_view option) {
+  std::vector<std::pair<double, double>> out;
+  std::string_view rest = Trim(text);
+  if (rest.empty()) Fail(option, text, "expected ranges such as 0:40deg,100:130deg");
+  while (true) {
+    const auto comma = rest.find(',');
+    const std::string_view item = Trim(rest.substr(0, comma));
+    const auto colon = item.find(':');
+    if (colon == std::string_view::npos) {
+      Fail(option, text, fmt::format("range '{}' has no ':' (expected A:B)", item));
+    }
+    std::string a(Trim(item.substr(0, colon)));
+    std::string b(Trim(item.substr(colon + 1)));
+    const bool deg = EndsWith(a, "deg") || EndsWith(b, "deg");
+    if (deg) {
+      if (!EndsWith(a, "deg")) a += "deg";
+      if (!EndsWith(b, "deg")) b += "deg";
+    }
+    const double lo = ParseAngleRad(a, option);
+    const double hi = ParseAngleRad(b, option);
+    if (!(hi > lo)) Fail(option, text, fmt::format("range '{}' must have end > start", item));
+    out.emplace_back(lo, hi);
+    if (comma == std::string_view::npos) break;
+    rest = rest.substr(comma + 1);
+  }
+  return out;
+}
+
+void CheckSphereGrid(std::size_t n_azimuth, std::size_t n_elevation) {
+  if (n_azimuth < 4 || n_azimuth % 4 != 0 || n_elevation < 2 || n_azimuth > 4096 ||
+      n_elevation > 2048) {
+    throw std::invalid_argument(fmt::format(
+        "--sphere-grid: azimuths must be a multiple of 4 in [4, 4096] and elevations in "
+        "[2, 2048], got {}x{}",
+        n_azimuth, n_elevation));
+  }
+}
+
+}  // namespace wallflow::loop
