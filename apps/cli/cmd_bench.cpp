@@ -11,6 +11,7 @@
 
 #include "apps/cli/commands.h"
 #include "apps/run/bench_run.h"
+#include "apps/run/bench_slurm.h"
 #include "apps/io/outputs.h"
 #include "apps/io/progress.h"
 
@@ -22,6 +23,11 @@ struct BenchArgs {
   std::size_t jobs = 0;
   std::vector<std::string> merge;
   bool no_progress = false, list = false;
+  // Slurm: the sweep as a job array and a merge job (apps/run/bench_slurm.h).
+  bool slurm = false, slurm_dry_run = false, wait = false;
+  std::size_t slurm_shards = 0, cpus_per_task = 1;
+  std::string partition, time;
+  std::vector<std::string> sbatch_args;
 };
 
 /// The running binary (children are started from it, so a sweep never mixes versions).
@@ -30,6 +36,53 @@ std::filesystem::path SelfExe() {
   auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (ec) throw std::runtime_error("bench: cannot find the wallflow binary (/proc/self/exe)");
   return p;
+}
+
+/// --slurm / --slurm-dry-run: writes the scripts, submits them, and with --wait
+/// blocks until the merge job is done.
+void RunSlurm(const BenchArgs& a, const loop::BenchSpec& spec, std::size_t run_count) {
+  if (!a.merge.empty() || a.shard != "0/1") {
+    throw std::invalid_argument("--slurm: shards and the merge are the jobs' own: drop --shard and --merge");
+  }
+  if (a.wait && a.slurm_dry_run) throw std::invalid_argument("--wait: nothing is submitted with --slurm-dry-run");
+  if (!a.slurm_dry_run && !loop::OnPath("sbatch")) {
+    throw std::runtime_error("--slurm: sbatch not found on PATH (no Slurm here? ./run slurm-up starts one)");
+  }
+  loop::SlurmBenchOptions o;
+  o.exe = SelfExe();
+  if (!a.sweep.empty()) o.sweep = std::filesystem::absolute(a.sweep);
+  o.out_dir = std::filesystem::absolute(a.out.empty() ? loop::DefaultOutDir("bench") : std::filesystem::path(a.out));
+  o.shards = a.slurm_shards > 0 ? a.slurm_shards : std::min<std::size_t>(run_count, 1000);
+  if (o.shards > run_count) {
+    throw std::invalid_argument("--slurm-shards: " + std::to_string(o.shards) + " shards for " +
+                                std::to_string(run_count) + " runs (at most one shard per run)");
+  }
+  o.cpus_per_task = a.cpus_per_task;
+  o.partition = a.partition;
+  o.time = a.time;
+  o.sbatch_args = a.sbatch_args;
+  const loop::SlurmScripts scripts = loop::WriteSlurmScripts(o);
+  if (a.slurm_dry_run) {
+    std::printf("wrote %s, %s and %s (%zu shards of %zu runs); submit with: sh %s\n",
+                scripts.shards.string().c_str(), scripts.merge.string().c_str(),
+                scripts.submit.string().c_str(), o.shards, run_count, scripts.submit.string().c_str());
+    return;
+  }
+  const loop::SlurmJobs jobs = loop::SubmitSlurmScripts(scripts);
+  std::printf("submitted job array %s (%zu shards of %zu runs) and merge job %s (afterok); logs in %s\n",
+              jobs.array_id.c_str(), o.shards, run_count, jobs.merge_id.c_str(),
+              (o.out_dir / "slurm").string().c_str());
+  if (!a.wait) {
+    std::printf("the merged report will be %s (squeue to follow the jobs)\n",
+                (o.out_dir / "report.md").string().c_str());
+    return;
+  }
+  std::fflush(stdout);
+  loop::InstallSigintHandler();
+  loop::WaitForSlurmJob(jobs.merge_id, (o.out_dir / "slurm").string() + "/*.log", 2.0,
+                        [] { return loop::SigintRequested(); });
+  std::printf("merged: %s (results.jsonl, report.md%s)\n", (o.out_dir / "report.md").string().c_str(),
+              spec.plot_axis.empty() ? "" : ", plot.png");
 }
 
 void Run(const BenchArgs& a) {
@@ -46,6 +99,11 @@ void Run(const BenchArgs& a) {
   const auto shard = loop::ParseBenchShard(a.shard);
   const auto all_runs = loop::ExpandBenchRuns(spec);
   const auto runs = loop::SelectBenchShard(all_runs, shard);
+  if (a.slurm || a.slurm_dry_run) {
+    RunSlurm(a, spec, all_runs.size());
+    return;
+  }
+  if (a.wait) throw std::invalid_argument("--wait: only with --slurm");
 
   if (a.list) {
     for (const auto& run : runs) {
@@ -116,7 +174,9 @@ void AddBenchCommand(CLI::App& app) {
       "Writes results.jsonl (one JSON line per run), report.md, plot.png, runs/NNNN/ (each\n"
       "run's outputs) and logs/ into --out. Ctrl-C stops cleanly; the same command resumes,\n"
       "skipping runs already complete. --shard i/N runs every N-th run (for N machines);\n"
-      "--merge DIR... combines their results.\n"
+      "--merge DIR... combines their results. --slurm submits the sweep to Slurm as a job\n"
+      "array (one task per shard, into OUT/shards/K) and a merge job after it (afterok) that\n"
+      "writes the report into --out; --slurm-dry-run only writes the scripts (OUT/slurm/).\n"
       "Example: wallflow bench data/configs/bench_rendered.yaml --jobs 2 --out runs/b1");
   sub->add_option("sweep", a->sweep, "Sweep file (YAML); default: the built-in robustness sweep");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
@@ -126,6 +186,21 @@ void AddBenchCommand(CLI::App& app) {
   sub->add_option("--merge", a->merge,
                   "Merge the results.jsonl of these folders (shards) into --out instead of running")
       ->expected(1, -1);
+  sub->add_flag("--slurm", a->slurm,
+                "Submit the sweep to Slurm: a job array of shards and a merge job (sbatch)");
+  sub->add_flag("--slurm-dry-run", a->slurm_dry_run,
+                "Write the Slurm scripts (OUT/slurm/shards.sbatch, merge.sbatch, submit.sh) only");
+  sub->add_flag("--wait", a->wait, "With --slurm: wait for the merge job, then say where the report is");
+  sub->add_option("--slurm-shards", a->slurm_shards,
+                  "With --slurm: array tasks (default: one per run, at most 1000)");
+  sub->add_option("--partition", a->partition, "With --slurm: sbatch --partition");
+  sub->add_option("--time", a->time, "With --slurm: sbatch --time of each job (e.g. 2:00:00)");
+  sub->add_option("--cpus-per-task", a->cpus_per_task,
+                  "With --slurm: sbatch --cpus-per-task, and the runs at once in each shard")
+      ->capture_default_str();
+  sub->add_option("--sbatch-arg", a->sbatch_args,
+                  "With --slurm: one more #SBATCH option for both jobs (repeatable), e.g. "
+                  "--sbatch-arg=--account=proj");
   sub->add_flag("--list", a->list, "Print the runs (number and sim arguments) and exit");
   sub->add_flag("--no-progress", a->no_progress, "No progress bar even on a terminal");
   sub->callback([a] { Run(*a); });
