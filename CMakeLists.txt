@@ -6,6 +6,11 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Position-independent code everywhere: the Python module is a shared object
+# that links the static libraries.
+if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -35,6 +40,7 @@ add_subdirectory(vision)
 add_subdirectory(render)
 add_subdirectory(worlds)
 add_subdirectory(apps)
+include(WallflowPackage)  # cmake --install: the libraries as the CMake package wallflow
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

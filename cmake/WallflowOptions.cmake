@@ -1,6 +1,7 @@
 # Warnings and sanitizers as INTERFACE targets, linked PRIVATE by every wallflow target.
 add_library(wallflow_warnings INTERFACE)
 target_compile_options(wallflow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+set_target_properties(wallflow_warnings PROPERTIES EXPORT_NAME warnings)
 
 add_library(wallflow_build_flags INTERFACE)
 if(WALLFLOW_NATIVE)
@@ -11,24 +12,52 @@ if(WALLFLOW_SANITIZERS)
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(wallflow_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
+set_target_properties(wallflow_build_flags PROPERTIES EXPORT_NAME build_flags)
+# Linked by the installed static libraries, so part of the package too (the
+# warnings only as a LINK_ONLY entry: they never reach a consumer's compiler).
+install(TARGETS wallflow_warnings wallflow_build_flags EXPORT wallflowTargets)
+
+# The libraries that `cmake --install` installs, with their headers, as the CMake
+# package wallflow (cmake/WallflowPackage.cmake): wallflow::control, ... and
+# wallflow::wallflow, all of them. io, run and cli stay inside the command line.
+set(WALLFLOW_PACKAGE_LIBRARIES control vision render worlds sim)
+include(GNUInstallDirs)
 
 # wallflow_library(NAME SOURCES... PUBLIC_DEPS ... PRIVATE_DEPS ...)
-# Defines wallflow_NAME with alias wallflow::NAME, includes from the repository root.
+# Defines wallflow_NAME with alias wallflow::NAME, includes from the repository root
+# (installed: from include/wallflow, so "control/x.h" works the same in both).
+# A library of WALLFLOW_PACKAGE_LIBRARIES is installed with the headers of its folder.
 function(wallflow_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  set(includes $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/wallflow>)
   if(NOT ARG_SOURCES)  # header-only so far
     add_library(wallflow_${name} INTERFACE)
-    add_library(wallflow::${name} ALIAS wallflow_${name})
-    target_include_directories(wallflow_${name} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_include_directories(wallflow_${name} INTERFACE ${includes})
     target_link_libraries(wallflow_${name} INTERFACE ${ARG_PUBLIC_DEPS} wallflow_build_flags)
-    return()
+  else()
+    add_library(wallflow_${name} STATIC ${ARG_SOURCES})
+    target_include_directories(wallflow_${name} PUBLIC ${includes})
+    target_link_libraries(wallflow_${name}
+      PUBLIC ${ARG_PUBLIC_DEPS} wallflow_build_flags
+      PRIVATE ${ARG_PRIVATE_DEPS} wallflow_warnings)
   endif()
-  add_library(wallflow_${name} STATIC ${ARG_SOURCES})
   add_library(wallflow::${name} ALIAS wallflow_${name})
-  target_include_directories(wallflow_${name} PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(wallflow_${name}
-    PUBLIC ${ARG_PUBLIC_DEPS} wallflow_build_flags
-    PRIVATE ${ARG_PRIVATE_DEPS} wallflow_warnings)
+  set_target_properties(wallflow_${name} PROPERTIES EXPORT_NAME ${name})
+  if(name IN_LIST WALLFLOW_PACKAGE_LIBRARIES)
+    install(TARGETS wallflow_${name} EXPORT wallflowTargets
+      ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+    # The folder's headers, at the same path below include/wallflow as below the root.
+    file(RELATIVE_PATH folder ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+    if(ARG_SOURCES)
+      list(GET ARG_SOURCES 0 first)
+      get_filename_component(dir ${first} DIRECTORY)
+      file(RELATIVE_PATH folder ${PROJECT_SOURCE_DIR} ${dir})
+    endif()
+    install(DIRECTORY ${PROJECT_SOURCE_DIR}/${folder}/
+      DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/wallflow/${folder}
+      FILES_MATCHING PATTERN "*.h")
+  endif()
 endfunction()
 
 # wallflow_test(NAME SOURCES... LIBS ...): one GoogleTest executable, discovered by ctest.

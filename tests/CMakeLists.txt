@@ -33,3 +33,14 @@ foreach(i RANGE 0 ${last} 2)
     endif()
   endforeach()
 endforeach()
+
+# The installed CMake package: cmake --install into a fresh prefix, then the consumer
+# project tests/package/ configured, built and run against it (label package). Not in
+# sanitizer builds (the consumer would inherit their flags and runtime).
+if(NOT WALLFLOW_SANITIZERS)
+  add_test(NAME package_consumer
+    COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+            -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test -DEXPECTED_VERSION=${PROJECT_VERSION}
+            -P ${PROJECT_SOURCE_DIR}/tests/package/run_consumer.cmake)
+  set_tests_properties(package_consumer PROPERTIES LABELS package TIMEOUT 900)
+endif()
