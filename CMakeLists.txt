@@ -18,6 +18,13 @@ endif()
 option(WALLFLOW_SANITIZERS "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WALLFLOW_NATIVE "Compile with -march=native (off: numbers comparable across machines)" OFF)
 option(WALLFLOW_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+# A sanitized module would need the sanitizer runtimes preloaded into python3.
+if(WALLFLOW_SANITIZERS)
+  set(python_default OFF)
+else()
+  set(python_default ON)
+endif()
+option(WALLFLOW_PYTHON "Build the Python module wallflow into build/python/ (pybind11)" ${python_default})
 include(CTest)  # provides BUILD_TESTING
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -41,6 +48,18 @@ add_subdirectory(render)
 add_subdirectory(worlds)
 add_subdirectory(apps)
 include(WallflowPackage)  # cmake --install: the libraries as the CMake package wallflow
+
+if(WALLFLOW_PYTHON)
+  # Debian's interpreter, whose packages numpy, pytest and pybind11 are, not the
+  # first python3 on PATH (a pyenv one has none of them). -DPython_EXECUTABLE=... overrides.
+  if(EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the module")
+  endif()
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.10 CONFIG REQUIRED)
+  add_subdirectory(python)
+endif()
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

@@ -34,6 +34,10 @@ foreach(i RANGE 0 ${last} 2)
   endforeach()
 endforeach()
 
+if(WALLFLOW_PYTHON)
+  add_subdirectory(python)  # pytest of the Python module (label python)
+endif()
+
 # The installed CMake package: cmake --install into a fresh prefix, then the consumer
 # project tests/package/ configured, built and run against it (label package). Not in
 # sanitizer builds (the consumer would inherit their flags and runtime).

@@ -14,6 +14,7 @@
 #include "apps/cli/commands.h"
 #include "apps/io/outputs.h"
 #include "apps/io/parse.h"
+#include "render/body_motion.h"
 #include "render/image_io.h"
 #include "render/renderer.h"
 #include "render/scene.h"
@@ -136,17 +137,7 @@ void Run(const RenderArgs& a) {
         w_WB_B = {w[0], w[1], w[2]};
       }
       const double dt = loop::ParseDurationS(a.dt, "--dt");
-      // Constant body velocity and rate over dt: rotate about w, translate by
-      // R_WB(t) v integrated (exact for w = 0, first order in |w| dt otherwise).
-      const Eigen::Isometry3d& X1 = poses.front().X_WB;
-      Eigen::Isometry3d X2 = X1;
-      const Eigen::Vector3d phi = w_WB_B * dt;
-      const Eigen::Matrix3d R_half =
-          phi.norm() > 0 ? Eigen::AngleAxisd(0.5 * phi.norm(), phi.normalized()).toRotationMatrix()
-                         : Eigen::Matrix3d::Identity();
-      X2.translation() += X1.linear() * R_half * v_WB_B * dt;
-      X2.linear() = X1.linear() * R_half * R_half;
-      X_WB2 = X2;
+      X_WB2 = render::PoseAfterMotion(poses.front().X_WB, v_WB_B, w_WB_B, dt);
     } else if (!a.angular_velocity.empty()) {
       throw std::invalid_argument("--angular-velocity needs --velocity");
     }
