@@ -180,6 +180,29 @@ struct TexelPrefetch {
   bool enabled = true;       ///< RenderOptions::prefetch_texels.
 };
 
+/// Texture coordinates (texture units, repeating with period 1) that the
+/// kernels can wrap: their integer part must fit the int32 the kernels floor
+/// into, and beyond 2^22 a float has no fractional part left to sample.
+/// Vertex 0's coordinates beyond that are reduced modulo 1 (in double), and
+/// a triangle spanning more than that many periods (or non-finite ones, from a
+/// hostile file) is sampled at vertex 0 only. Scenes within range keep their
+/// coordinates, bit for bit.
+constexpr float kMaxTexCoord = 4194304.0f;  // 2^22
+
+void KeepTexCoordsInRange(Eigen::Vector2f uv[3]) {
+  for (int c = 0; c < 2; ++c) {
+    const float span = std::max(std::abs(uv[1][c] - uv[0][c]), std::abs(uv[2][c] - uv[0][c]));
+    if (!std::isfinite(uv[0][c])) uv[0][c] = 0.0f;
+    if (!(span <= kMaxTexCoord)) {
+      uv[1][c] = uv[2][c] = uv[0][c];
+    }
+    if (std::abs(uv[0][c]) + span > kMaxTexCoord) {
+      const double shift = std::floor(static_cast<double>(uv[0][c]));
+      for (int v = 0; v < 3; ++v) uv[v][c] = static_cast<float>(uv[v][c] - shift);
+    }
+  }
+}
+
 }  // namespace
 
 /// What the renderer keeps per scene: decoded textures and the shading records.
@@ -302,6 +325,7 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
         }
       }
       for (int v = 0; v < 3; ++v) uv[v] *= unit_scale;
+      KeepTexCoordsInRange(uv);
       ts.s0 = uv[0].x();
       ts.t0 = uv[0].y();
       ts.ds1 = uv[1].x() - uv[0].x();
@@ -309,6 +333,7 @@ Renderer::Renderer(const Scene& scene, const vision::CameraRig& rig, const Rende
       ts.ds2 = uv[2].x() - uv[0].x();
       ts.dt2 = uv[2].y() - uv[0].y();
       ts.texels_per_m = uv_per_m * unit_scale * texels_per_unit;
+      if (!(ts.texels_per_m <= 1e30f)) ts.texels_per_m = ts.texels_per_m > 0.0f ? 1e30f : 0.0f;
       sh.records.push_back(ts);
     }
   }

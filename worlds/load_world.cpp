@@ -8,12 +8,15 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
 
 #include "control/frames.h"
+#include "render/texture.h"
+#include "worlds/limits.h"
 #include "worlds/mesh_file.h"
 #include "worlds/primitives.h"
 #include "worlds/world.h"
@@ -24,6 +27,10 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr double kDefaultFeature_m = 0.5;
+constexpr std::uint32_t kDefaultSeed = 1000;
+
+/// Texture images a scene names, decoded once however many entries use them.
+using TextureCache = std::map<std::string, render::Material>;
 
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
@@ -128,7 +135,8 @@ Eigen::Affine3d ParseTransform(const YamlContext& ctx, const YAML::Node& n) {
 
 /// Applies YAML material overrides (see docs/worlds.md) to `mat`.
 void ApplyMaterialOverrides(const YamlContext& ctx, const YAML::Node& n, const fs::path& dir,
-                            const LoadOptions& options, render::Material& mat) {
+                            const LoadOptions& options, TextureCache& textures,
+                            render::Material& mat) {
   ctx.CheckKeys(n, "material", {"name", "albedo", "textureless", "procedural", "texture"});
   if (n["name"]) mat.name = ctx.String(n["name"], "material name");
   if (const YAML::Node a = n["albedo"]) {
@@ -145,7 +153,12 @@ void ApplyMaterialOverrides(const YamlContext& ctx, const YAML::Node& n, const f
       ctx.CheckKeys(p, "procedural", {"feature_size_m", "seed"});
       mat.procedural.enabled = true;
       if (p["feature_size_m"]) {
-        mat.procedural.feature_size_m = ctx.Positive(p["feature_size_m"], "feature_size_m");
+        mat.procedural.feature_size_m = ctx.Number(p["feature_size_m"], "feature_size_m");
+        try {
+          CheckFeatureSize(mat.procedural.feature_size_m, "procedural");
+        } catch (const std::runtime_error& err) {
+          ctx.Fail(p["feature_size_m"], err.what());
+        }
       }
       if (p["seed"]) {
         const double seed = ctx.Number(p["seed"], "seed");
@@ -164,7 +177,14 @@ void ApplyMaterialOverrides(const YamlContext& ctx, const YAML::Node& n, const f
   if (const YAML::Node t = n["texture"]) {
     const fs::path file = (dir / ctx.String(t, "texture")).lexically_normal();
     try {
-      mat = WithTextureFile(mat, file.string());
+      auto cached = textures.find(file.string());
+      if (cached == textures.end()) {
+        cached = textures.emplace(file.string(), WithTextureFile({}, file.string())).first;
+      }
+      mat.texture = cached->second.texture;
+      mat.texture_source = cached->second.texture_source;
+      mat.textureless = false;
+      mat.procedural.enabled = false;
     } catch (const std::runtime_error& e) {
       if (!options.allow_missing_textures) ctx.Fail(t, e.what());
       std::cerr << "warning: " << ctx.file() << ":" << t.Mark().line + 1 << ": " << e.what()
@@ -187,6 +207,25 @@ void TransformMeshes(std::vector<render::Mesh>& meshes, std::size_t first,
                      const Eigen::Affine3d& X) {
   for (std::size_t i = first; i < meshes.size(); ++i) {
     for (auto& p : meshes[i].positions_W) p = (X * p.cast<double>()).cast<float>();
+  }
+}
+
+std::size_t CountTriangles(const World& w) {
+  std::size_t n = 0;
+  for (const auto& m : w.meshes) n += m.triangles.size();
+  return n;
+}
+
+/// Entry i's primitives: UVs moved by a fraction of the default tile's period
+/// (golden-ratio and sqrt(2) steps), so that shared textures differ per entry.
+void OffsetUvs(std::vector<render::Mesh>& meshes, std::size_t first, std::size_t entry) {
+  const double period_m = render::ProceduralTile::kFeaturesPerPeriod * kDefaultFeature_m;
+  const auto frac = [](double x) { return x - std::floor(x); };
+  const double k = static_cast<double>(entry);
+  const Eigen::Vector2f offset(static_cast<float>(period_m * frac(k * 0.6180339887)),
+                               static_cast<float>(period_m * frac(k * 0.4142135624)));
+  for (std::size_t m = first; m < meshes.size(); ++m) {
+    for (auto& uv : meshes[m].uvs) uv += offset;
   }
 }
 
@@ -229,10 +268,13 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
     ctx.Fail(list ? list : root, "'meshes' must be a non-empty list");
   }
   std::optional<StartPose> start_from_builtin;
+  TextureCache textures;
+  int shared_default = -1;  // The primitives' material when their entry overrides nothing.
   const std::set<std::string> shapes = {"file", "box", "quad", "wall", "builtin"};
   for (std::size_t i = 0; i < list.size(); ++i) {
     const YAML::Node e = list[i];
     const std::string what = "meshes[" + std::to_string(i) + "]";
+    ThrowIfInterrupted(options, path);
     ctx.CheckKeys(e, what,
                   {"name", "file", "box", "quad", "wall", "builtin", "up_axis", "transform",
                    "material"});
@@ -246,11 +288,15 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
     const std::size_t first_mesh = w.meshes.size(), first_material = w.materials.size();
     if (e["up_axis"] && !e["file"]) ctx.Fail(e["up_axis"], "up_axis applies to file meshes only");
 
-    // Primitives get a procedural texture by default, seeded by their position
-    // in the list so that each looks different but reproducibly so.
+    // Primitives share one procedural texture (one baked tile for any number
+    // of entries); each entry's UVs are offset within the tile's period so
+    // that they look different, reproducibly. An entry that overrides its
+    // material gets its own copy of the default to override.
     const auto default_material = [&] {
-      w.materials.push_back(ProceduralMaterial(name, 1000 + static_cast<std::uint32_t>(i),
-                                               kDefaultFeature_m));
+      if (!e["material"] && shared_default >= 0) return shared_default;
+      w.materials.push_back(
+          ProceduralMaterial(e["material"] ? name : "primitive", kDefaultSeed, kDefaultFeature_m));
+      if (!e["material"]) shared_default = static_cast<int>(w.materials.size()) - 1;
       return static_cast<int>(w.materials.size()) - 1;
     };
     if (const YAML::Node f = e["file"]) {
@@ -281,6 +327,13 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
       ctx.CheckKeys(q, "quad", {"size"});
       const Eigen::Vector2d size = ctx.Vector<2>(q["size"], "quad size");
       if (!(size.array() > 0.0).all()) ctx.Fail(q["size"], "quad size must be > 0");
+      try {
+        // MakeQuad's tiles are at most 10 m a side.
+        CheckTriangleBudget(CountTriangles(w), 2.0 * std::ceil(size.x() / 10.0) *
+                                                   std::ceil(size.y() / 10.0), "quad");
+      } catch (const std::runtime_error& err) {
+        ctx.Fail(q["size"], err.what());
+      }
       const int mat = default_material();
       w.meshes.push_back(MakeQuad(name, size.x(), size.y(), Eigen::Isometry3d::Identity(), mat));
     } else if (const YAML::Node wl = e["wall"]) {
@@ -333,18 +386,24 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
       w.is_3d = w.is_3d || inner.is_3d;
     }
     TransformMeshes(w.meshes, first_mesh, X);
+    if (!e["file"] && !e["builtin"]) OffsetUvs(w.meshes, first_mesh, i);
     if (const YAML::Node mo = e["material"]) {
       if (w.materials.size() == first_material) ctx.Fail(mo, "this entry has no material");
       for (std::size_t k = first_material; k < w.materials.size(); ++k) {
         // Textureless sections of a wall stay textureless.
         if (w.materials[k].textureless && e["wall"]) continue;
-        ApplyMaterialOverrides(ctx, mo, dir, options, w.materials[k]);
+        ApplyMaterialOverrides(ctx, mo, dir, options, textures, w.materials[k]);
       }
     }
     for (std::size_t k = first_mesh; k < w.meshes.size(); ++k) {
       for (const auto& p : w.meshes[k].positions_W) {
         if (!p.allFinite()) ctx.Fail(e, "transform gives non-finite vertices");
       }
+    }
+    try {
+      CheckTriangleBudget(0, static_cast<double>(CountTriangles(w)), what);
+    } catch (const std::runtime_error& err) {
+      ctx.Fail(e, err.what());
     }
   }
 
@@ -379,12 +438,16 @@ World LoadWorld(const std::string& name_or_path, const LoadOptions& options) {
     }
     throw std::runtime_error(name_or_path + ": world file not found");
   }
-  if (ext == ".yaml" || ext == ".yml") return LoadYamlScene(name_or_path, options);
   World w;
-  w.name = name_or_path;
-  AppendMeshFile(name_or_path, Eigen::Affine3d::Identity(), UpAxis::kAuto, options, w.meshes,
-                 w.materials);
-  w.start = DefaultStartPose(w.meshes);
+  if (ext == ".yaml" || ext == ".yml") {
+    w = LoadYamlScene(name_or_path, options);
+  } else {
+    w.name = name_or_path;
+    AppendMeshFile(name_or_path, Eigen::Affine3d::Identity(), UpAxis::kAuto, options, w.meshes,
+                   w.materials);
+    w.start = DefaultStartPose(w.meshes);
+  }
+  CheckWorldLimits(w, name_or_path);
   return w;
 }
 

@@ -1,5 +1,7 @@
 #include "worlds/mesh_file.h"
 
+#include "worlds/limits.h"
+
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -121,8 +123,10 @@ struct Loader {
   std::vector<render::Mesh>& meshes;
   int material_base;
   std::size_t depth_limit = 256;  // Guards against node cycles.
+  std::size_t triangles = 0;      // In `meshes` so far: instancing is bounded too.
 
   void Visit(const aiNode& node, const Eigen::Matrix4d& X_WN, std::size_t depth) {
+    ThrowIfInterrupted(options, path);
     if (depth > depth_limit) {
       throw std::runtime_error(path + ": node hierarchy deeper than " +
                                std::to_string(depth_limit) + " (a cycle?)");
@@ -142,6 +146,7 @@ struct Loader {
   }
 
   void AddMesh(const aiMesh& am, const Eigen::Matrix4d& X, unsigned index) {
+    CheckTriangleBudget(triangles, am.mNumFaces, path);
     render::Mesh m;
     const std::string mesh_name = am.mName.length > 0 ? am.mName.C_Str() : "";
     m.name = path + ":" + (mesh_name.empty() ? "mesh" + std::to_string(index) : mesh_name);
@@ -154,6 +159,14 @@ struct Loader {
       if (!q.allFinite()) {
         throw std::runtime_error(path + ": mesh '" + mesh_name + "' vertex " + std::to_string(v) +
                                  " is not finite");
+      }
+      if (!(q.cwiseAbs().maxCoeff() <= kMaxWorldCoordinate_m)) {
+        std::ostringstream where;
+        where << q.x() << ", " << q.y() << ", " << q.z();
+        throw std::runtime_error(path + ": mesh '" + mesh_name + "' vertex " + std::to_string(v) +
+                                 " at (" + where.str() + ") m is beyond " +
+                                 std::to_string(static_cast<long>(kMaxWorldCoordinate_m)) +
+                                 " m from the origin (kMaxWorldCoordinate_m)");
       }
       m.positions_W.push_back(q.cast<float>());
     }
@@ -179,11 +192,25 @@ struct Loader {
       m.triangles.push_back(tri);
     }
     if (m.triangles.empty()) return;
+    triangles += m.triangles.size();
     m.material = material_base + static_cast<int>(std::min(am.mMaterialIndex,
                                                            scene.mNumMaterials - 1));
     meshes.push_back(std::move(m));
   }
 };
+
+/// Formats whose files must begin with a magic word, checked before assimp
+/// parses them: assimp 5.2's PLY reader crashes (SIGSEGV) on a file of zero
+/// bytes instead of rejecting it. PLY files begin with "ply" and a line end.
+void CheckMagic(const std::string& path, const std::string& ext) {
+  if (ext != ".ply") return;
+  std::ifstream in(path, std::ios::binary);
+  char head[4] = {};
+  in.read(head, 4);
+  const bool ok = in.gcount() == 4 && head[0] == 'p' && head[1] == 'l' && head[2] == 'y' &&
+                  (head[3] == '\n' || head[3] == '\r');
+  if (!ok) throw std::runtime_error(path + ": not a PLY file (it must begin with the line 'ply')");
+}
 
 /// Headers that declare element counts (OFF, PLY) are checked against the file
 /// size before assimp reserves memory for them: assimp 5.2 would try to reserve
@@ -242,6 +269,7 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
   if (!fs::is_regular_file(path, ec)) throw std::runtime_error(path + ": not a regular file");
 
   const std::string ext = Lower(fs::path(path).extension().string());
+  CheckMagic(path, ext);
   CheckDeclaredCounts(path, ext);
   Assimp::Importer importer;
   // Keep points and lines out of the output; they have nothing to hit.
@@ -333,6 +361,7 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
   }
   const std::size_t first_mesh = meshes.size();
   Loader loader{*scene, path, dir, options, meshes, material_base};
+  for (const auto& m : meshes) loader.triangles += m.triangles.size();
   loader.Visit(*scene->mRootNode, X_WF.matrix() * X_up, 0);
   if (meshes.size() == first_mesh) throw std::runtime_error(path + ": no triangles in file");
 }

@@ -3,6 +3,7 @@
 /// A world: meshes, materials and what a user needs to fly in it.
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,10 +36,14 @@ World MakeBuiltinWorld(const std::string& name);
 
 struct LoadOptions {
   bool allow_missing_textures = false;  ///< Render missing textures flat, with a warning.
+  /// Polled between scene entries and mesh nodes: when it returns true, loading
+  /// stops with "interrupted while loading ..." (the commands pass their Ctrl-C flag).
+  std::function<bool()> interrupted = nullptr;
 };
 
 /// --world NAME|FILE: a built-in name, a mesh file assimp reads, or a YAML scene
-/// (.yaml/.yml). Throws std::runtime_error with a one-line message naming the file.
+/// (.yaml/.yml). Throws std::runtime_error with a one-line message naming the file,
+/// also when the world breaks a limit of worlds/limits.h.
 World LoadWorld(const std::string& name_or_path, const LoadOptions& options = {});
 
 }  // namespace wallflow::worlds

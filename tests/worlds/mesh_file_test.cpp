@@ -355,10 +355,12 @@ TEST(MeshFile, BadCorpusFailsCleanlyNamingTheFile) {
       {"glTF2/MissingBin/BoxTextured.gltf", "BoxTextured0.bin"},
       {"OBJ/point_cloud.obj", "no faces"},
       {"OBJ/box_UTF16BE.obj", ""},
+      // A COB file with vertices at 5.6e13 m (it used to load, then hang the map drawing).
+      {"fuzzer_data/clusterfuzz-testcase-minimized-assimp_fuzzer-4751812606885888",
+       "kMaxWorldCoordinate_m"},
   };
   const std::set<std::string> must_load = {
       "invalid/malformed2.obj",
-      "fuzzer_data/clusterfuzz-testcase-minimized-assimp_fuzzer-4751812606885888",
       "glTF2/BoxBadNormals-glTF-Binary/BoxBadNormals.glb",
       "glTF2/IndexOutOfRange/IndexOutOfRange.gltf",
       "OBJ/box_without_lineending.obj",

@@ -1,0 +1,129 @@
+// Worlds a careless or hostile user can write: each must fail with one line
+// naming the file and the limit, before it exhausts memory or reaches code
+// that crashes on it; and scenes of many small objects must share textures.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <sstream>
+
+#include "render/renderer.h"
+#include "render/scene.h"
+#include "worlds/limits.h"
+#include "worlds/world.h"
+
+namespace wallflow::worlds {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+class HostileWorld : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("wallflow_hostile_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name, std::ios::binary) << text;
+    return (dir_ / name).string();
+  }
+  /// LoadWorld(path) throws a message containing `where` (the path, or path:line:) and `what`.
+  void ExpectError(const std::string& path, const std::string& what, const std::string& where = "") {
+    EXPECT_THAT([&] { LoadWorld(path); },
+                ::testing::ThrowsMessage<std::runtime_error>(
+                    AllOf(HasSubstr(where.empty() ? path : where), HasSubstr(what))));
+  }
+  fs::path dir_;
+};
+
+TEST_F(HostileWorld, AllZeroPlyIsRefusedBeforeAssimpReadsIt) {
+  const std::string path = Write("zero.ply", std::string(1 << 20, '\0'));
+  ExpectError(path, "not a PLY file");
+}
+
+TEST_F(HostileWorld, FeatureSizeOutsideThePhysicalRangeNamesTheLimit) {
+  for (const char* size : {"1e-9", "5e3"}) {
+    const std::string path = Write("f.yaml", std::string("meshes:\n  - box: {size: [1, 1, 1]}\n"
+                                                        "    material: {procedural: {feature_size_m: ") +
+                                                size + "}}\n");
+    ExpectError(path, "kMinFeatureSize_m", path + ":3:");
+  }
+}
+
+TEST_F(HostileWorld, HugeQuadIsRefusedBeforeItIsTessellated) {
+  const std::string path = Write("q.yaml", "meshes:\n  - quad: {size: [1e8, 1e8]}\n");
+  ExpectError(path, "kMaxWorldTriangles", path + ":2:");
+}
+
+TEST_F(HostileWorld, VerticesBeyondTheWorldExtentNameTheLimit) {
+  const std::string path = Write("far.yaml",
+                                 "meshes:\n  - box: {size: [1, 1, 1]}\n"
+                                 "    transform: {translation: [2e5, 0, 0]}\n");
+  ExpectError(path, "kMaxWorldCoordinate_m");
+  const std::string start = Write("start.yaml",
+                                  "start: {position: [0, 1e300, 1]}\nmeshes:\n  - box: {size: [1, 1, 1]}\n");
+  ExpectError(start, "kMaxWorldCoordinate_m");
+}
+
+TEST_F(HostileWorld, LoadingStopsWhenInterrupted) {
+  std::ostringstream yaml;
+  yaml << "meshes:\n";
+  for (int i = 0; i < 50; ++i) yaml << "  - box: {size: [0.1, 0.1, 0.1]}\n";
+  const std::string path = Write("many.yaml", yaml.str());
+  int polls = 0;
+  LoadOptions options;
+  options.interrupted = [&polls] { return ++polls > 10; };
+  EXPECT_THAT([&] { LoadWorld(path, options); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("interrupted while loading")));
+  EXPECT_EQ(polls, 11);
+}
+
+TEST_F(HostileWorld, ManySmallObjectsShareOneProceduralTileAndOneImage) {
+  cv::Mat tex(4, 4, CV_8UC3, cv::Scalar(10, 20, 30));
+  ASSERT_TRUE(cv::imwrite((dir_ / "t.png").string(), tex));
+  std::ostringstream yaml;
+  yaml << "meshes:\n";
+  constexpr int kBoxes = 2000;
+  for (int i = 0; i < kBoxes; ++i) {
+    yaml << "  - box: {size: [0.1, 0.1, 0.1]}\n    transform: {translation: [" << (i % 50) * 0.3
+         << ", " << (i / 50) * 0.3 << ", 1]}\n";
+    if (i % 10 == 0) yaml << "    material: {texture: t.png}\n";
+  }
+  const World w = LoadWorld(Write("boxes.yaml", yaml.str()));
+  ASSERT_EQ(w.meshes.size(), static_cast<std::size_t>(kBoxes));
+  std::set<std::pair<double, std::uint32_t>> tiles;
+  std::set<const cv::Mat*> images;
+  for (const auto& m : w.materials) {
+    if (m.procedural.enabled) tiles.emplace(m.procedural.feature_size_m, m.procedural.seed);
+    if (m.texture) images.insert(m.texture.get());
+  }
+  EXPECT_EQ(tiles.size(), 1u);
+  EXPECT_EQ(images.size(), 1u);
+  // Sharing one tile, neighbouring entries still show different parts of it.
+  EXPECT_NE(w.meshes[1].uvs[0], w.meshes[2].uvs[0]);
+  EXPECT_NE(w.meshes[1].uvs[0].x() - w.meshes[2].uvs[0].x(),
+            w.meshes[2].uvs[0].x() - w.meshes[3].uvs[0].x());
+  // The renderer bakes the shared tile once; it renders every box.
+  const render::Scene scene(w.meshes, w.materials);
+  const render::Renderer renderer(scene, vision::CameraRig{vision::CameraModel::Parse("equirect:64x32")});
+  EXPECT_EQ(renderer.Render(Eigen::Isometry3d::Identity()).grey.rows, 32);
+}
+
+TEST(WorldLimits, EveryBuiltinWorldIsWithinTheLimits) {
+  for (const auto& name : BuiltinWorldNames()) {
+    EXPECT_NO_THROW(CheckWorldLimits(MakeBuiltinWorld(name), name)) << name;
+  }
+}
+
+}  // namespace
+}  // namespace wallflow::worlds
