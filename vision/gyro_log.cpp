@@ -57,7 +57,9 @@ std::string Span(const std::string& source, const std::vector<double>& t) {
 
 }  // namespace
 
-GyroAxisMap GyroAxisMap::Parse(const std::string& spec) {
+GyroAxisMap GyroAxisMap::Parse(const std::string& spec) { return ParseSigned(spec, true); }
+
+GyroAxisMap GyroAxisMap::ParseSigned(const std::string& spec, bool check_proper) {
   const auto parts = SplitComma(spec);
   if (parts.size() != 3) {
     throw std::invalid_argument("--gyro-axes: expected three comma-separated camera axes (e.g. -y,z,-x), got '" +
@@ -86,6 +88,13 @@ GyroAxisMap GyroAxisMap::Parse(const std::string& spec) {
     m.M_C_raw(axis, col) = sign;
   }
   m.spec = spec;
+  // A signed permutation with determinant -1 is a mirror: no gyro mounted in
+  // a body measures that (it would turn left-handed rotations right-handed).
+  if (check_proper && m.M_C_raw.determinant() < 0) {
+    throw std::invalid_argument("--gyro-axes: '" + spec +
+                                "' is a reflection (determinant -1), not a rotation of the axes; "
+                                "flip the sign of one entry");
+  }
   return m;
 }
 
@@ -101,7 +110,7 @@ std::vector<GyroAxisMap> GyroAxisMap::AllProper() {
         if (signs & (1 << col)) spec += "-";
         spec += names[perm[static_cast<std::size_t>(col)]];
       }
-      GyroAxisMap m = Parse(spec);
+      GyroAxisMap m = ParseSigned(spec, false);
       if (m.M_C_raw.determinant() > 0) out.push_back(m);
     }
   } while (std::next_permutation(perm.begin(), perm.end()));

@@ -22,9 +22,16 @@ struct GyroAxisMap {
   /// Parses "A,B,C": one entry per stored column c0, c1, c2, each the camera
   /// axis that column measures, with an optional sign: x, -x, y, -y, z, -z
   /// ("+x" also accepted). E.g. "-y,z,-x" reads c0 as -rate about y_C.
-  /// Each axis must appear exactly once. Throws std::invalid_argument naming
+  /// Each axis must appear exactly once, and the map must be a rotation
+  /// (determinant +1; a reflection such as "-x,y,z" is refused). Throws std::invalid_argument naming
   /// the option text and the bad entry.
   static GyroAxisMap Parse(const std::string& spec);
+
+ private:
+  /// Parse without the check that the map is proper (det = +1), for AllProper.
+  static GyroAxisMap ParseSigned(const std::string& spec, bool check_proper);
+
+ public:
 
   /// The 24 proper (det = +1) signed permutations, in a fixed order; their
   /// specs in the Parse format.
