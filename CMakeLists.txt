@@ -13,6 +13,7 @@ endif()
 option(WALLFLOW_SANITIZERS "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(WALLFLOW_NATIVE "Compile with -march=native (off: numbers comparable across machines)" OFF)
 option(WALLFLOW_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+option(WALLFLOW_FUZZ "Build the libFuzzer targets tests/fuzz/fuzz_*.cpp (clang; ASan + UBSan)" OFF)
 include(CTest)  # provides BUILD_TESTING
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -36,6 +37,9 @@ add_subdirectory(render)
 add_subdirectory(worlds)
 add_subdirectory(apps)
 
+if(WALLFLOW_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   include(GoogleTest)

@@ -6,7 +6,17 @@ add_library(wallflow_build_flags INTERFACE)
 if(WALLFLOW_NATIVE)
   target_compile_options(wallflow_build_flags INTERFACE -march=native)
 endif()
-if(WALLFLOW_SANITIZERS)
+if(WALLFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "WALLFLOW_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  # Coverage instrumentation for libFuzzer in every wallflow object; the fuzz
+  # executables add -fsanitize=fuzzer (its main) at link time.
+  target_compile_options(wallflow_build_flags INTERFACE
+    -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(wallflow_build_flags INTERFACE -fsanitize=address,undefined)
+elseif(WALLFLOW_SANITIZERS)
   target_compile_options(wallflow_build_flags INTERFACE
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(wallflow_build_flags INTERFACE -fsanitize=address,undefined)

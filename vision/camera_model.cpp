@@ -177,6 +177,29 @@ bool InsideImage(const Eigen::Vector2d& uv, int width, int height) {
 
 }  // namespace
 
+namespace {
+/// OpenCV allocates an !!opencv-matrix of the declared rows x cols before it
+/// reads the data: a calibration file declaring 1e9 rows exhausts memory
+/// (found by tests/fuzz/fuzz_camera.cpp). The matrices read here hold at most
+/// 16 values, so anything declaring more is refused first.
+void CheckDeclaredSize(const cv::FileNode& n, const std::string& spec, const std::string& file,
+                       const std::string& name) {
+  constexpr double kMaxValues = 16;
+  double declared = 0;
+  if (n.isMap()) {
+    const cv::FileNode r = n["rows"], c = n["cols"];
+    const double rows = r.isInt() ? static_cast<int>(r) : -1.0;
+    const double cols = c.isInt() ? static_cast<int>(c) : -1.0;
+    declared = rows >= 0 && cols >= 0 ? rows * cols : kMaxValues + 1;
+  } else if (n.isSeq()) {
+    declared = static_cast<double>(n.size());
+  }
+  if (declared > kMaxValues) {
+    Fail(spec, file + ": " + name + " declares more than 16 values");
+  }
+}
+}  // namespace
+
 CameraModel CameraModel::Parse(const std::string& spec) {
   CameraModel m;
   m.spec_ = spec;
@@ -196,6 +219,8 @@ CameraModel CameraModel::Parse(const std::string& spec) {
     try {
       cv::FileStorage fs(file, cv::FileStorage::READ);
       if (!fs.isOpened()) Fail(spec, "cannot read calibration file '" + file + "'");
+      CheckDeclaredSize(fs["camera_matrix"], spec, file, "camera_matrix");
+      CheckDeclaredSize(fs["distortion_coefficients"], spec, file, "distortion_coefficients");
       fs["camera_matrix"] >> K;
       fs["distortion_coefficients"] >> D;
       cv::FileNode wn = fs["image_width"], hn = fs["image_height"];
@@ -205,6 +230,12 @@ CameraModel CameraModel::Parse(const std::string& spec) {
       if (!hn.empty() && hn.isInt()) h = static_cast<int>(hn);
     } catch (const cv::Exception& e) {
       Fail(spec, "cannot parse calibration file '" + file + "': " + e.err);
+    } catch (const std::invalid_argument&) {
+      throw;
+    } catch (const std::exception& e) {
+      // OpenCV's parser lets std::length_error and std::bad_alloc through on
+      // malformed files (found by tests/fuzz/fuzz_camera.cpp).
+      Fail(spec, "cannot parse calibration file '" + file + "': " + e.what());
     }
     if (K.rows != 3 || K.cols != 3) {
       Fail(spec, file + ": camera_matrix must be a 3x3 matrix");

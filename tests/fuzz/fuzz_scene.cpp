@@ -1,0 +1,16 @@
+// fuzz-link: fuzzlib_worlds
+// YAML scenes through LoadWorld: any bytes must give a world within the limits
+// of worlds/limits.h or a std::runtime_error, nothing else.
+#include <stdexcept>
+
+#include "tests/fuzz/fuzz_util.h"
+#include "worlds/world.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path = wallflow::fuzz::WriteInput(data, size, "scene.yaml");
+  try {
+    wallflow::worlds::LoadWorld(path);
+  } catch (const std::runtime_error&) {
+  }
+  return 0;
+}
