@@ -14,6 +14,7 @@
 #include <string>
 
 #include "control/frames.h"
+#include "worlds/gen_worlds.h"
 #include "worlds/mesh_file.h"
 #include "worlds/primitives.h"
 #include "worlds/world.h"
@@ -364,6 +365,13 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
 }  // namespace
 
 World LoadWorld(const std::string& name_or_path, const LoadOptions& options) {
+  if (IsGeneratedWorldName(name_or_path)) {
+    try {
+      return MakeGeneratedWorld(name_or_path);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(e.what());
+    }
+  }
   const auto names = BuiltinWorldNames();
   if (std::find(names.begin(), names.end(), name_or_path) != names.end()) {
     return MakeBuiltinWorld(name_or_path);

@@ -37,7 +37,8 @@ struct LoadOptions {
   bool allow_missing_textures = false;  ///< Render missing textures flat, with a warning.
 };
 
-/// --world NAME|FILE: a built-in name, a mesh file assimp reads, or a YAML scene
+/// --world NAME|FILE: a built-in name, gen:FAMILY:SEED (worlds/gen_worlds.h), a
+/// mesh file assimp reads, or a YAML scene
 /// (.yaml/.yml). Throws std::runtime_error with a one-line message naming the file.
 World LoadWorld(const std::string& name_or_path, const LoadOptions& options = {});
 

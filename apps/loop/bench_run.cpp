@@ -63,19 +63,24 @@ bool IsNumber(const std::string& s, double* value) {
   return used == s.size() && std::isfinite(*value);
 }
 
-/// "A..B" (integers, A <= B) as the list A, A+1, ..., B; otherwise the value itself.
+/// "A..B" (integers, A <= B) as the list A, A+1, ..., B, and "P:A..B" (P up to
+/// the last ':' before the dots, e.g. gen:rooms:1001..1100) as P:A, ..., P:B;
+/// otherwise the value itself.
 std::vector<std::string> ExpandRange(const std::string& text, const std::string& where,
                                      const std::string& key) {
   const auto dots = text.find("..");
   if (dots == std::string::npos) return {text};
+  const auto colon = text.rfind(':', dots);
+  const std::string prefix = colon == std::string::npos ? "" : text.substr(0, colon + 1);
   long long a = 0, b = 0;
-  if (!IsInteger(text.substr(0, dots), &a) || !IsInteger(text.substr(dots + 2), &b) || b < a ||
-      b - a > 100000) {
+  if (!IsInteger(text.substr(prefix.size(), dots - prefix.size()), &a) ||
+      !IsInteger(text.substr(dots + 2), &b) || b < a || b - a > 100000) {
     throw std::runtime_error(fmt::format(
-        "{}: '{}': expected an integer range A..B with A <= B, got '{}'", where, key, text));
+        "{}: '{}': expected an integer range A..B or PREFIX:A..B with A <= B, got '{}'", where,
+        key, text));
   }
   std::vector<std::string> out;
-  for (long long v = a; v <= b; ++v) out.push_back(std::to_string(v));
+  for (long long v = a; v <= b; ++v) out.push_back(prefix + std::to_string(v));
   return out;
 }
 

@@ -14,6 +14,7 @@
 ///       world: [corner_room, gaps]
 ///       flow-noise-rel: [0, 0.1, 0.2]
 ///       seed: 1..5            # an integer range is a list
+///       # world: gen:rooms:1001..1100   # so is PREFIX:A..B (generated worlds)
 ///     plot: flow-noise-rel    # optional: the x axis of the plots (a numeric vary key)
 ///
 /// Runs are numbered in that order from 0; `--shard i/N` takes the runs whose
