@@ -2,6 +2,7 @@
 depth (depth.exr) and the true flow (flow.flo, valid where known) to the last bit."""
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ import pytest
 import wallflow
 from formats import read_exr_float, read_flo
 
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 # Poses given to the command line as 17-digit decimals, so both sides get the same doubles.
 POSE = (6.0, 1.0, 1.0, math.pi)
 POSE_3D = (5.0, 0.25, 1.0, 0.3, 0.1, -0.05)
@@ -21,16 +23,20 @@ def text(values):
 @pytest.mark.parametrize("world, camera, pose, velocity, angular", [
     ("corner_room", "equirect:128x64", POSE, (0.5,), None),
     ("corridor", "cylinder:180x40:60", POSE_3D, (1.0, 0.1, 0.0), (0.0, 0.0, 0.4)),
+    ("gen:rooms:7", "equirect:128x64", None, (0.5,), None),  # None: the world's start
+    (str(ROOT / "data" / "worlds" / "example_room.yaml"), "equirect:128x64", None, (0.5,), None),
 ])
 def test_depth_and_true_flow_equal_the_command_line(cli, tmp_path, world, camera, pose, velocity, angular):
     out = tmp_path / "render"
+    w = wallflow.load_world(world)
+    pose = pose or w.start
     args = ["render", "--world", world, "--camera", camera, "--pose", text(pose),
             "--velocity", text(velocity), "--dt", "0.05", "--out", out]
     if angular:
         args += ["--angular-velocity", text(angular)]
     cli(*args)
 
-    r = wallflow.Renderer(wallflow.load_world(world), camera=camera)
+    r = wallflow.Renderer(w, camera=camera)
     frame = r.render(pose=pose, velocity=velocity, angular_velocity=angular, dt=0.05)
 
     depth = read_exr_float(out / "depth.exr")
