@@ -1,5 +1,11 @@
 #include "render/image_io.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <mutex>
+
 #include <bit>
 #include <cstdint>
 #include <cstdlib>
@@ -112,6 +118,28 @@ void WritePng(const std::string& path, const cv::Mat& image) {
     throw std::runtime_error(path + ": cannot write image: " + e.err);
   }
   if (!ok) throw std::runtime_error(path + ": cannot write image");
+}
+
+cv::Mat ReadImageQuiet(const std::string& path, int flags) {
+  // The decoders write to file descriptor 2 directly: point it at /dev/null
+  // for the call (one at a time: the descriptor is process-wide).
+  static std::mutex mutex;
+  const std::lock_guard<std::mutex> lock(mutex);
+  std::fflush(stderr);
+  const int saved = ::dup(STDERR_FILENO);
+  const int null = ::open("/dev/null", O_WRONLY);
+  if (saved >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
+  cv::Mat img;
+  try {
+    img = cv::imread(path, flags);
+  } catch (const cv::Exception&) {
+    img.release();
+  }
+  std::fflush(stderr);
+  if (saved >= 0 && null >= 0) ::dup2(saved, STDERR_FILENO);
+  if (saved >= 0) ::close(saved);
+  if (null >= 0) ::close(null);
+  return img;
 }
 
 }  // namespace wallflow::render

@@ -36,4 +36,10 @@ cv::Mat ReadDepthExr(const std::string& path);
 /// cv::imwrite with an error naming the file (PNG by extension).
 void WritePng(const std::string& path, const cv::Mat& image);
 
+/// cv::imread(path, flags) with the decoders' own messages suppressed (libpng
+/// prints "libpng error: ..." on stderr for a truncated PNG before OpenCV
+/// returns an empty image): the caller's one-line error is the only output.
+/// Returns an empty Mat where cv::imread would; never throws cv::Exception.
+cv::Mat ReadImageQuiet(const std::string& path, int flags);
+
 }  // namespace wallflow::render

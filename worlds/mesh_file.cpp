@@ -1,5 +1,6 @@
 #include "worlds/mesh_file.h"
 
+#include "render/image_io.h"
 #include "worlds/limits.h"
 
 #include <assimp/material.h>
@@ -76,7 +77,7 @@ std::shared_ptr<const cv::Mat> ReadTextureImage(const std::string& path) {
   if (!fs::is_regular_file(path, ec)) {
     throw std::runtime_error(path + ": texture file not found");
   }
-  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+  cv::Mat img = render::ReadImageQuiet(path, cv::IMREAD_COLOR);
   if (img.empty()) throw std::runtime_error(path + ": texture image cannot be decoded");
   return std::make_shared<const cv::Mat>(std::move(img));
 }

@@ -36,7 +36,7 @@ cv::Mat ReadGrey(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) {
     throw std::runtime_error(fmt::format("--frames: no such image file '{}'", path));
   }
-  cv::Mat g = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  cv::Mat g = render::ReadImageQuiet(path, cv::IMREAD_GRAYSCALE);
   if (g.empty()) throw std::runtime_error(fmt::format("--frames: cannot decode image '{}'", path));
   return g;
 }

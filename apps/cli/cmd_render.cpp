@@ -14,6 +14,7 @@
 #include "apps/cli/commands.h"
 #include "apps/io/outputs.h"
 #include "apps/io/parse.h"
+#include "apps/io/progress.h"
 #include "render/image_io.h"
 #include "render/renderer.h"
 #include "render/scene.h"
@@ -154,7 +155,10 @@ void Run(const RenderArgs& a) {
 
   worlds::LoadOptions load;
   load.allow_missing_textures = a.allow_missing_textures;
+  loop::InstallSigintHandler();
+  load.interrupted = [] { return loop::SigintRequested(); };
   worlds::World world = worlds::LoadWorld(a.world, load);
+  loop::RestoreDefaultSignals();  // Rendering does not poll the flag: Ctrl-C stops it.
   const render::Scene scene(std::move(world.meshes), std::move(world.materials));
   render::RenderOptions options;
   options.filter_textures = !a.no_antialias;

@@ -121,6 +121,7 @@ void Run(const SimArgs& a) {
   loop::InstallSigintHandler();
   o.should_stop = [] { return loop::SigintRequested(); };
 
+  loop::CheckAtLeastOneStep(c.duration_s, c.rate_hz);
   loop::ValidateSimConfig(c);
   const auto summary = loop::RunSim(c, o);
   std::printf("%s sensor in %s: %lld steps, %.1f s simulated in %.2f s wall (%.0f steps/s), "

@@ -151,6 +151,7 @@ void RunSim3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
   loop::InstallSigintHandler();
   o.should_stop = [] { return loop::SigintRequested(); };
 
+  loop::CheckAtLeastOneStep(c.duration_s, c.rate_hz);
   loop::ValidateSim3DConfig(c);
   const auto j = loop::RunSim3D(c, o);
   std::printf(

@@ -9,6 +9,7 @@
 
 #include "apps/cli/commands.h"
 #include "apps/cli/config.h"
+#include "apps/io/outputs.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -25,6 +26,13 @@ int main(int argc, char** argv) {
   wallflow::apps::AddRenderCommand(app);
   wallflow::apps::AddVideoCommand(app);
   wallflow::apps::AddBenchCommand(app);
+  for (CLI::App* sub : app.get_subcommands({})) {
+    if (sub->get_name() == "bench") continue;  // bench resumes into its --out (docs/cli.md)
+    sub->add_flag_callback(
+        "--force", [] { wallflow::loop::SetForceOutputs(true); },
+        "Write into an --out folder that exists and is not empty (files of the same name are "
+        "replaced)");
+  }
 
   try {
     std::vector<std::string> args(argv + 1, argv + argc);

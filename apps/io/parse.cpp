@@ -33,12 +33,62 @@ bool ParseWhole(std::string_view s, double& value) {
   return ec == std::errc() && ptr == end;
 }
 
+// The option's name without a list item suffix: "--pose (item 2)" -> "--pose".
+std::string_view BaseOption(std::string_view option) {
+  const auto space = option.find(" (item ");
+  return space == std::string_view::npos ? option : option.substr(0, space);
+}
+
 }  // namespace
+
+const std::vector<OptionLimit>& OptionLimits() {
+  // Positions share the worlds' extent (worlds/limits.h kMaxWorldCoordinate_m).
+  static const std::vector<OptionLimit> limits = {
+      {"--speed", 0.0, 100.0, "m/s", "kMaxSpeed: 100 m/s"},
+      {"--velocity", -100.0, 100.0, "m/s", "kMaxSpeed: 100 m/s"},
+      {"--rate", 0.0, 1000.0, "Hz", "kMaxRate: 1 kHz"},
+      {"--bearings", 0.0, 4096.0, "", "kMaxBearings: 4096"},
+      {"--flow-threads", 0.0, 256.0, "", "kMaxThreads: 256"},
+      {"--threads", 0.0, 256.0, "", "kMaxThreads: 256"},
+      {"--points", 0.0, 1e6, "", "kMaxPoints: 1e6"},
+      {"--height", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
+      {"--altitude", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
+      {"--distance", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
+      {"--radius", -1e3, 1e3, "m", "kMaxRadius: 1 km"},
+      {"--dt", 0.0, 3600.0, "s", "kMaxFrameInterval: 1 h"},
+      {"--image-noise", -255.0, 255.0, "grey levels", "the 8-bit range"},
+      {"--gyro-noise", -100.0, 100.0, "rad/s", "kMaxRate_rad_per_s: 100 rad/s"},
+      {"--gyro-bias", -100.0, 100.0, "rad/s", "kMaxRate_rad_per_s: 100 rad/s"},
+      {"--gyro", -100.0, 100.0, "rad/s", "kMaxRate_rad_per_s: 100 rad/s"},
+      {"--angular-velocity", -100.0, 100.0, "rad/s", "kMaxRate_rad_per_s: 100 rad/s"},
+      {"--max-yaw-rate", -100.0, 100.0, "rad/s", "kMaxRate_rad_per_s: 100 rad/s"},
+      {"--flow-noise", -100.0, 100.0, "rad/s", "kMaxRate_rad_per_s: 100 rad/s"},
+      {"--flow-noise-rel", -100.0, 100.0, "", "kMaxRelativeNoise: 100"},
+      {"--log-every", 0.0, 1e9, "", "kMaxLogEvery: 1e9"},
+      {"--pose", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
+      {"--pose2", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
+      {"--start", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
+  };
+  return limits;
+}
+
+void CheckLimit(double value, std::string_view text, std::string_view option) {
+  const std::string_view base = BaseOption(option);
+  for (const OptionLimit& l : OptionLimits()) {
+    if (l.option != base) continue;
+    if (!(value >= l.lo && value <= l.hi)) {
+      Fail(option, text,
+           fmt::format("outside [{:g}, {:g}]{}{} (the limit {})", l.lo, l.hi,
+                       l.unit.empty() ? "" : " ", l.unit, l.name));
+    }
+  }
+}
 
 double ParseFinite(std::string_view text, std::string_view option) {
   double v = 0.0;
   if (!ParseWhole(text, v)) Fail(option, text, "expected a number");
   if (!std::isfinite(v)) Fail(option, text, "must be finite");
+  CheckLimit(v, text, option);
   return v;
 }
 
@@ -61,7 +111,13 @@ double ParseDurationS(std::string_view text, std::string_view option) {
   }
   if (!std::isfinite(v)) Fail(option, text, "duration must be finite");
   if (!(v > 0.0)) Fail(option, text, "duration must be > 0");
-  return v * scale;
+  const double seconds = v * scale;
+  if (!(seconds >= kMinDuration_s && seconds <= kMaxDuration_s)) {
+    Fail(option, text,
+         fmt::format("duration outside [{:g} s, {:g} h] (the limits kMinDuration_s, kMaxDuration_s)",
+                     kMinDuration_s, kMaxDuration_s / 3600.0));
+  }
+  return seconds;
 }
 
 double ParseAngleRad(std::string_view text, std::string_view option) {
@@ -95,6 +151,9 @@ double ParseAngleRad(std::string_view text, std::string_view option) {
     Fail(option, text, "expected an angle such as 90deg, 1.57, 3pi/2");
   }
   if (!std::isfinite(v)) Fail(option, text, "angle must be finite");
+  if (!(std::abs(v) <= kMaxAngle_rad)) {
+    Fail(option, text, fmt::format("angle beyond +-{:g} rad (the limit kMaxAngle_rad)", kMaxAngle_rad));
+  }
   return v;
 }
 
@@ -150,6 +209,14 @@ std::vector<std::pair<double, double>> ParseRanges(std::string_view text,
     rest = rest.substr(comma + 1);
   }
   return out;
+}
+
+void CheckAtLeastOneStep(double duration_s, double rate_hz) {
+  if (!(std::llround(duration_s * rate_hz) >= 1)) {
+    throw std::invalid_argument(fmt::format(
+        "--duration: {:g} s at --rate {:g} Hz is no control step (at least {:g} s)", duration_s,
+        rate_hz, 0.5 / rate_hz));
+  }
 }
 
 void CheckSphereGrid(std::size_t n_azimuth, std::size_t n_elevation) {

@@ -12,10 +12,31 @@
 
 namespace wallflow::loop {
 
-/// A finite double (no NaN, no inf). `option` names the culprit in errors.
+/// The physical range of a numeric option: values outside [lo, hi] are refused
+/// with an error naming the limit (ParseFinite, and ParseList's items, check
+/// every option listed in OptionLimits()).
+struct OptionLimit {
+  std::string_view option;  ///< "--speed"; list items ("--pose (item 1)") use the list's.
+  double lo, hi;
+  std::string_view unit;
+  std::string_view name;    ///< The limit as the error names it.
+};
+const std::vector<OptionLimit>& OptionLimits();
+
+/// Throws std::invalid_argument if `option` has a limit and value is outside it.
+void CheckLimit(double value, std::string_view text, std::string_view option);
+
+/// Durations: 1 ms (a control step of the fastest rate) to 1000 h.
+inline constexpr double kMinDuration_s = 1e-3;
+inline constexpr double kMaxDuration_s = 1000.0 * 3600.0;
+/// Angles: beyond a million radians a double's phase keeps only ~1e-10 rad.
+inline constexpr double kMaxAngle_rad = 1e6;
+
+/// A finite double (no NaN, no inf) within the option's OptionLimit, if it has
+/// one. `option` names the culprit in errors.
 double ParseFinite(std::string_view text, std::string_view option);
 
-/// A duration in seconds, > 0: plain seconds ("90", "2.5"), or with a unit
+/// A duration in seconds in [kMinDuration_s, kMaxDuration_s]: plain seconds ("90", "2.5"), or with a unit
 /// suffix s, min, h ("90s", "20min", "1.5h", "12h").
 double ParseDurationS(std::string_view text, std::string_view option);
 
@@ -34,6 +55,10 @@ std::vector<double> ParseList(std::string_view text, std::string_view option,
 /// suffix on one end applies to both), each in radians, e.g. "0:40deg,100:130deg".
 std::vector<std::pair<double, double>> ParseRanges(std::string_view text,
                                                    std::string_view option);
+
+/// Throws std::invalid_argument naming --duration if duration_s at rate_hz
+/// rounds to no control step (a run must fly at least one).
+void CheckAtLeastOneStep(double duration_s, double rate_hz);
 
 /// Checks a sphere grid's size (--sphere-grid): azimuths a multiple of 4 in [4, 4096],
 /// elevations in [2, 2048]. Throws std::invalid_argument naming the option.

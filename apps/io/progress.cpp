@@ -42,19 +42,26 @@ void ProgressBar::Finish() {
 namespace {
 volatile std::sig_atomic_t g_sigint = 0;
 
-extern "C" void OnSigint(int) {
+/// Ctrl-C, and the signals batch schedulers and closed terminals send.
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
+
+extern "C" void OnStopSignal(int signal_number) {
   g_sigint = 1;
-  std::signal(SIGINT, SIG_DFL);  // A second Ctrl-C kills as usual.
+  std::signal(signal_number, SIG_DFL);  // A second one kills as usual.
 }
 }  // namespace
 
 void InstallSigintHandler() {
   g_sigint = 0;
   struct sigaction sa {};
-  sa.sa_handler = OnSigint;
+  sa.sa_handler = OnStopSignal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;
-  sigaction(SIGINT, &sa, nullptr);
+  for (const int s : kStopSignals) sigaction(s, &sa, nullptr);
+}
+
+void RestoreDefaultSignals() {
+  for (const int s : kStopSignals) std::signal(s, SIG_DFL);
 }
 
 bool SigintRequested() { return g_sigint != 0; }

@@ -31,10 +31,14 @@ class ProgressBar {
   std::chrono::steady_clock::time_point last_;
 };
 
-/// Installs a SIGINT handler that sets a flag instead of killing the process,
-/// so long runs stop cleanly; a second SIGINT restores the default (kills).
+/// Installs a handler for SIGINT, SIGTERM and SIGHUP that sets a flag instead
+/// of killing the process, so long runs stop cleanly (outputs written,
+/// "interrupted": true); a second signal of the same kind kills as usual.
 void InstallSigintHandler();
-/// True once SIGINT arrived after InstallSigintHandler().
+/// Puts back the default action (termination) of those signals, for commands
+/// that poll the flag only while loading.
+void RestoreDefaultSignals();
+/// True once SIGINT, SIGTERM or SIGHUP arrived after InstallSigintHandler().
 bool SigintRequested();
 /// Test hook: sets or clears the flag without a signal.
 void SetSigintRequested(bool value);

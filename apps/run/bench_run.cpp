@@ -564,6 +564,7 @@ std::vector<BenchResult> ReadBenchResults(const std::vector<fs::path>& files) {
 }
 
 std::vector<BenchResult> RunBench(const BenchSpec& spec, const BenchOptions& options) {
+  CheckNotFilesystemRoot(options.out_dir);
   if (options.jobs < 1) throw std::invalid_argument("--jobs: expected at least 1");
   const auto runs = SelectBenchShard(ExpandBenchRuns(spec), options.shard);
   fs::create_directories(options.out_dir / "runs");

@@ -1,5 +1,7 @@
 #include "apps/run/sense_run.h"
 
+#include "render/image_io.h"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -24,11 +26,14 @@
 namespace wallflow::loop {
 namespace {
 
+/// Closest a sensed pose may be to a surface (m).
+constexpr double kMinSenseClearance_m = 1e-3;
+
 cv::Mat ReadGrey(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) {
     throw std::runtime_error(fmt::format("--frames: no such image file '{}'", path));
   }
-  cv::Mat g = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  cv::Mat g = render::ReadImageQuiet(path, cv::IMREAD_GRAYSCALE);
   if (g.empty()) throw std::runtime_error(fmt::format("--frames: cannot decode image '{}'", path));
   return g;
 }
@@ -216,6 +221,13 @@ SenseResult Sense(const SenseConfig& c) {
   const control::WallFollower2D follower(fp);  // Validates its parameters.
   const worlds::World world = worlds::LoadWorld(c.world);
   const render::Scene scene(world.meshes, world.materials);
+  // On a surface a bearing sees range 0 and its flow v/d is not defined.
+  if (const double clearance = scene.Clearance(c.p_WB); !(clearance >= kMinSenseClearance_m)) {
+    throw std::invalid_argument(fmt::format(
+        "--pose: ({:g}, {:g}, {:g}) is {:g} m from a surface of {}, closer than "
+        "kMinSenseClearance_m = {:g} m: optic flow is not defined there",
+        c.p_WB.x(), c.p_WB.y(), c.p_WB.z(), clearance, world.name, kMinSenseClearance_m));
+  }
   const render::IdealSensor2D sensor(scene, c.sensor_params);
   std::mt19937_64 rng(c.seed);
   SenseResult r;

@@ -191,7 +191,9 @@ std::string Trajectory3DRow(const ClosedLoop3DSample& f, bool collision, Laws3D 
 
 nlohmann::ordered_json RunSim3D(const Sim3DConfig& config, const SimRunOptions& options) {
   ValidateSim3DConfig(config);  // Cheap checks before the world loads.
-  const worlds::World world = worlds::LoadWorld(config.world);
+  worlds::LoadOptions load;
+  load.interrupted = options.should_stop;  // Ctrl-C while a large scene loads.
+  const worlds::World world = worlds::LoadWorld(config.world, load);
   return RunSim3D(world, config, options);
 }
 

@@ -109,7 +109,9 @@ WallGeometry NearestWall(const render::Scene& scene, const Eigen::Vector2d& p_W,
 
 nlohmann::ordered_json RunSim(const SimConfig& config, const SimRunOptions& options) {
   ValidateSimConfig(config);  // Cheap checks before the world loads.
-  const worlds::World world = worlds::LoadWorld(config.world);
+  worlds::LoadOptions load;
+  load.interrupted = options.should_stop;  // Ctrl-C while a large scene loads.
+  const worlds::World world = worlds::LoadWorld(config.world, load);
   return RunSim(world, config, options);
 }
 

@@ -94,10 +94,10 @@ class CliTest : public ::testing::Test {
   }
 
   /// Starts `wallflow ARGS --out dir_/out_name` in a child, waits until its staging
-  /// folder (.out_name.partial*) exists, lets it run settle_ms more, sends SIGINT
-  /// and waits for it to exit.
+  /// folder (.out_name.partial*) exists, lets it run settle_ms more, sends
+  /// `signal` (SIGINT unless given) and waits for it to exit.
   Interrupted RunAndInterrupt(std::vector<std::string> args, const std::string& out_name,
-                              int settle_ms) const {
+                              int settle_ms, int signal = SIGINT) const {
     args.insert(args.begin(), WALLFLOW_EXE);
     args.push_back("--out");
     args.push_back((dir_ / out_name).string());
@@ -123,7 +123,7 @@ class CliTest : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(settle_ms));
-    ::kill(pid, SIGINT);
+    ::kill(pid, signal);
     int status = 0;
     ::waitpid(pid, &status, 0);
     result.exited = WIFEXITED(status);

@@ -3,7 +3,7 @@
 // std::runtime_error naming the file.
 #include <stdexcept>
 
-#include "apps/loop/config.h"
+#include "apps/cli/config.h"
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "apps/loop/parse.h"
+#include "apps/io/parse.h"
 
 namespace {
 void Check(bool ok) {
