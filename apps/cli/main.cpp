@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   wallflow::apps::AddRenderCommand(app);
   wallflow::apps::AddVideoCommand(app);
   wallflow::apps::AddBenchCommand(app);
+  wallflow::apps::AddWorldsCommand(app);
   for (CLI::App* sub : app.get_subcommands({})) {
     if (sub->get_name() == "bench") continue;  // bench resumes into its --out (docs/cli.md)
     sub->add_flag_callback(
