@@ -237,12 +237,21 @@ void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
     counts >> nv >> nf;
     declared = nv + nf;
   } else {
+    bool end_header = false;
     for (int i = 0; i < 1000 && std::getline(in, line); ++i) {
-      if (line.rfind("end_header", 0) == 0) break;
+      if (line.rfind("end_header", 0) == 0) {
+        end_header = true;
+        break;
+      }
       std::istringstream words(line);
       std::string kw, name;
       double count = 0;
       if (words >> kw >> name >> count && kw == "element") declared += count;
+    }
+    // assimp 5.2 spins without end of file on a header that never ends
+    // (found by tests/fuzz/fuzz_mesh.cpp).
+    if (!end_header) {
+      throw std::runtime_error(path + ": PLY header has no end_header line in its first 1000 lines");
     }
   }
   if (declared > static_cast<double>(size)) {

@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <vector>
 #include <string>
 
 #include "tests/apps/cli_harness.h"
@@ -54,6 +56,17 @@ TEST_F(Hostile, NumericOptionsBeyondTheirRangeNameTheLimit) {
 TEST_F(Hostile, SenseOnAWallIsAClearError) {
   // corner_room's south wall is the plane y = 0 (docs/worlds.md).
   ExpectFailure("sense --world corner_room --velocity 1 --pose 5,0,1,0", {"--pose", "kMinSenseClearance_m"});
+}
+
+TEST_F(Hostile, TruncatedPngGivesOnlyOurLine) {
+  // libpng used to print "libpng error: Read Error" before our message.
+  std::vector<std::uint8_t> png;
+  ASSERT_TRUE(cv::imencode(".png", cv::Mat(64, 64, CV_8UC1, cv::Scalar(7)), png));
+  png.resize(png.size() / 2);
+  const fs::path path = dir_ / "trunc.png";
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(png.data()),
+                                             static_cast<std::streamsize>(png.size()));
+  ExpectFailure("flow --frames " + path.string() + " " + path.string(), {"trunc.png"});
 }
 
 TEST_F(Hostile, FilesystemRootIsNeverAnOutputFolder) {

@@ -51,6 +51,15 @@ TEST_F(HostileWorld, AllZeroPlyIsRefusedBeforeAssimpReadsIt) {
   ExpectError(path, "not a PLY file");
 }
 
+TEST_F(HostileWorld, PlyHeaderWithoutEndIsRefusedBeforeAssimpSpinsOnIt) {
+  // A fuzzer finding (tests/fuzz/corpus/mesh/ply_without_end_header, whose first
+  // byte is fuzz_mesh's extension selector): assimp never returned on it.
+  const std::string path = Write("noend.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                 "property float y\nproperty float z\nend_hmader\n0 0 0\n1 0 0\n0 1 0\n");
+  ExpectError(path, "no end_header");
+}
+
 TEST_F(HostileWorld, FeatureSizeOutsideThePhysicalRangeNamesTheLimit) {
   for (const char* size : {"1e-9", "5e3"}) {
     const std::string path = Write("f.yaml", std::string("meshes:\n  - box: {size: [1, 1, 1]}\n"
