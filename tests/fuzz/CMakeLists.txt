@@ -14,6 +14,10 @@ endfunction()
 file(GLOB world_sources CONFIGURE_DEPENDS ${root}/worlds/*.cpp)
 fuzz_library(fuzzlib_worlds ${world_sources} ${root}/render/mesh.cpp ${root}/render/image_io.cpp)
 target_link_libraries(fuzzlib_worlds PUBLIC assimp::assimp)
+# As the worlds library: its data folder, and no FMA contraction (worlds/CMakeLists.txt).
+target_compile_definitions(fuzzlib_worlds PRIVATE
+  $<TARGET_PROPERTY:wallflow_worlds,COMPILE_DEFINITIONS>)
+target_compile_options(fuzzlib_worlds PRIVATE -ffp-contract=off)
 fuzz_library(fuzzlib_vision ${root}/vision/camera_model.cpp ${root}/vision/gyro_log.cpp)
 file(GLOB parse_source ${root}/apps/*/parse.cpp)
 fuzz_library(fuzzlib_parse ${parse_source})
