@@ -12,7 +12,8 @@ moment (the definitions are in docs/generalization.md):
   obstacle      the nearest surface is a pillar or a free-standing wall
   reflex corner the nearest surface point is a convex wall corner (a wall end)
   inside corner two non-parallel walls meeting at a vertex within 2 m are both
-                within 1.5 m of the vehicle
+                within 1.5 m of the vehicle, which lies in the wedge between
+                them (the corner is concave as seen from the vehicle)
   textureless   the nearest wall point is textureless, or the mean valid
                 fraction of the last 1 s is below 0.3
   frontal wall  the heading is within 30 deg of the nearest wall's normal
@@ -89,7 +90,8 @@ def classify(p, yaw, valid_last, walls, corner_list):
         if math.hypot(v[0] - q[0], v[1] - q[1]) < 1e-3:
             return "reflex corner"
     for v, ids in near_corners:
-        if all(dist[i][0] < 1.5 for i in ids[:2]):
+        if all(dist[i][0] < 1.5 for i in ids[:2]) and in_wedge(p, v, walls[ids[0]], walls[ids[1]]):
+            CORNER_ANGLES.append(corner_angle(v, walls[ids[0]], walls[ids[1]]))
             return "inside corner"
     if s["flat"] or (valid_last is not None and valid_last < 0.3):
         return "textureless"
@@ -98,6 +100,33 @@ def classify(p, yaw, valid_last, walls, corner_list):
     if abs(h[0] * u[1] - h[1] * u[0]) > math.cos(math.radians(30)):
         return "frontal wall"
     return "other"
+
+
+CORNER_ANGLES = []
+
+
+def away(v, w):
+    """Unit vector from the vertex v along the wall w."""
+    far = w["b"] if math.hypot(w["a"][0] - v[0], w["a"][1] - v[1]) < 1e-3 else w["a"]
+    d = (far[0] - v[0], far[1] - v[1])
+    n = math.hypot(*d)
+    return (d[0] / n, d[1] / n)
+
+
+def in_wedge(p, v, s, t):
+    """p lies in the (< 180 deg) wedge between the walls s and t at v: an inside corner."""
+    u, w = away(v, s), away(v, t)
+    det = u[0] * w[1] - u[1] * w[0]
+    d = (p[0] - v[0], p[1] - v[1])
+    a = (d[0] * w[1] - d[1] * w[0]) / det
+    b = (u[0] * d[1] - u[1] * d[0]) / det
+    return a >= 0 and b >= 0
+
+
+def corner_angle(v, s, t):
+    """Angle (deg) between two walls at their common vertex v."""
+    u, w = away(v, s), away(v, t)
+    return math.degrees(math.acos(max(-1.0, min(1.0, u[0] * w[0] + u[1] * w[1]))))
 
 
 def read_traj(path):
@@ -177,8 +206,13 @@ def tables_2d(wallflow, out):
         for e in s["collision_events"]:
             i = min(len(traj) - 1, max(0, int(round(e["t_s"] / dt)) - 1))
             last = [f(r["valid_fraction"]) for r in traj[max(0, i - int(1.0 / dt)):i + 1]]
+            n_angles = len(CORNER_ANGLES)
             c = classify((e["x"], e["y"]), f(traj[i]["yaw"]), statistics.mean(last) if last else None, walls, cl)
             g["cls"][c] += 1
+            for a in CORNER_ANGLES[n_angles:]:
+                b = "acute (< 80)" if a < 80 else "right (80-100)" if a <= 100 else "obtuse (> 100)"
+                g.setdefault("angles", {}).setdefault(b, 0)
+                g["angles"][b] += 1
             per_world.setdefault(s["world"], []).append((e["x"], e["y"], c, s["sensor"]))
     print("| family | sensor | flights | simulated h | contacts | contacts / h | contact-free flights | "
           "median RMS distance error (m) | mean valid fraction | median steps/s |")
@@ -193,6 +227,12 @@ def tables_2d(wallflow, out):
     for (fam, sensor), g in sorted(groups.items()):
         tot = max(1, sum(g["cls"].values()))
         print(f"| {fam} | {sensor} | " + " | ".join(f"{g['cls'][c]} ({100.0 * g['cls'][c] / tot:.0f} %)" for c in CLASSES) + " |")
+    bins = ["acute (< 80)", "right (80-100)", "obtuse (> 100)"]
+    print("\n| family | sensor | inside-corner contacts at an acute corner (< 80 deg) | right (80-100) | obtuse (> 100) |")
+    print("|---|---|---|---|---|")
+    for (fam, sensor), g in sorted(groups.items()):
+        a = g.get("angles", {})
+        print(f"| {fam} | {sensor} | " + " | ".join(str(a.get(b, 0)) for b in bins) + " |")
     os.makedirs(os.path.join(out, "maps"), exist_ok=True)
     for world, contacts in per_world.items():
         _, fam, seed = world.split(":")
@@ -251,10 +291,17 @@ def flow_ahead_px(p, yaw, walls, speed, rate_hz=20.0, px_per_rad=360 / (2 * math
 
 
 def baseline(wallflow, bench):
-    """Per rendered contact: quantities of the last 1 s before it."""
-    print("| world | t (s) | class | mu / true v/d (median, last 1 s) | fitted minus true wall angle (deg) | "
-          "valid fraction | true flow 15-30 deg off the heading, 1 s before (px/frame) |")
+    """Per rendered contact with no ideal contact within 2 m (same world):
+    quantities of the last 1 s before it; the first 4 per world listed, all
+    summarised per class."""
+    ideal = {}
+    for d, s in runs(bench, ""):
+        if s["sensor"] == "ideal":
+            ideal[s["world"]] = [(e["x"], e["y"]) for e in s["collision_events"]]
+    print("| world | t (s) | class | mu / true v/d (median, last 1 s) | fitted minus true wall angle (deg, median) | "
+          "valid fraction (mean) | true flow 15-30 deg off the heading, 1 s before (px/frame) |")
     print("|---|---|---|---|---|---|---|")
+    rows, skipped = [], 0
     for d, s in runs(bench, ""):
         if s["sensor"] != "rendered" or s["collisions"] == 0:
             continue
@@ -263,7 +310,11 @@ def baseline(wallflow, bench):
         traj = read_traj(os.path.join(d, "trajectory.csv"))
         dt = f(traj[1]["t"]) - f(traj[0]["t"])
         speed = s.get("config", {}).get("speed_m_per_s", 0.5)
-        for e in s["collision_events"][:6]:
+        listed = 0
+        for e in s["collision_events"]:
+            if any(math.hypot(e["x"] - x, e["y"] - y) < 2.0 for x, y in ideal.get(s["world"], [])):
+                skipped += 1
+                continue
             i = min(len(traj) - 1, max(0, int(round(e["t_s"] / dt)) - 1))
             w = traj[max(0, i - int(1.0 / dt)):i + 1]
             ratio = [f(r["mu"]) / f(r["mu_true"]) for r in w if f(r["mu_true"]) > 0]
@@ -273,9 +324,41 @@ def baseline(wallflow, bench):
             c = classify((e["x"], e["y"]), f(traj[i]["yaw"]), valid, walls, cl)
             j = max(0, i - int(1.0 / dt))
             fa = flow_ahead_px((f(traj[j]["x"]), f(traj[j]["y"])), f(traj[j]["yaw"]), walls, speed)
-            med = lambda v: f"{statistics.median(v):+.2f}" if v else "-"
-            print(f"| {s['world']} | {e['t_s']:.1f} | {c} | {statistics.median(ratio) if ratio else float('nan'):.2f} | "
-                  f"{med(dth)} | {valid:.2f} | {fa:.2f} |")
+            r = dict(cls=c, ratio=statistics.median(ratio) if ratio else float("nan"),
+                     dth=statistics.median(dth) if dth else float("nan"), valid=valid, flow=fa)
+            rows.append(r)
+            if listed < 4:
+                listed += 1
+                print(f"| {s['world']} | {e['t_s']:.1f} | {c} | {r['ratio']:.2f} | {r['dth']:+.0f} | "
+                      f"{valid:.2f} | {fa:.2f} |")
+    print(f"\n{len(rows)} rendered contacts with no ideal contact within 2 m ({skipped} others left out).\n")
+    print("| sensor | whole flights: median mu / true v/d (16th-84th percentile) | median valid fraction |")
+    print("|---|---|---|")
+    for sensor in ("ideal", "rendered"):
+        ratio, valid = [], []
+        for d, s in runs(bench, ""):
+            if s["sensor"] != sensor:
+                continue
+            for r in read_traj(os.path.join(d, "trajectory.csv")):
+                if f(r["mu_true"]) > 0 and math.isfinite(f(r["mu"])):
+                    ratio.append(f(r["mu"]) / f(r["mu_true"]))
+                valid.append(f(r["valid_fraction"]))
+        ratio.sort()
+        if ratio:
+            q = lambda p: ratio[min(len(ratio) - 1, int(p * len(ratio)))]
+            print(f"| {sensor} | {q(0.5):.2f} ({q(0.16):.2f}-{q(0.84):.2f}) | {statistics.median(valid):.2f} |")
+    print()
+    print("| class | contacts | median mu / true v/d | median abs(fitted - true wall angle) (deg) | "
+          "median valid fraction | median true flow ahead (px/frame) |")
+    print("|---|---|---|---|---|---|")
+    for c in CLASSES + ["all"]:
+        g = [r for r in rows if c == "all" or r["cls"] == c]
+        if not g:
+            continue
+        med = lambda k: statistics.median([r[k] for r in g if math.isfinite(r[k])] or [float("nan")])
+        print(f"| {c} | {len(g)} | {med('ratio'):.2f} | "
+              f"{statistics.median([abs(r['dth']) for r in g if math.isfinite(r['dth'])] or [float('nan')]):.0f} | "
+              f"{med('valid'):.2f} | {med('flow'):.2f} |")
 
 
 def main(argv):
