@@ -34,8 +34,9 @@ class Relief {
  private:
   static double S(double f) { return f * f * (3.0 - 2.0 * f); }
   double L(std::int64_t i, std::int64_t j) const {
-    const std::uint64_t k = GenRng::Hash(seed_ ^ GenRng::Hash(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^
-                                                                static_cast<std::uint64_t>(j)));
+    const std::uint64_t k =
+        GenRng::Hash(seed_ ^ GenRng::Hash(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^
+                                          static_cast<std::uint64_t>(j)));
     return static_cast<double>(k >> 11) * 0x1.0p-53 - 0.5;
   }
   std::uint64_t seed_;
@@ -43,7 +44,8 @@ class Relief {
 };
 
 /// Two or three octaves of relief with a total amplitude of about amplitude_m.
-std::function<double(double, double)> DrawRelief(GenRng& rng, double amplitude_m, double feature_m) {
+std::function<double(double, double)> DrawRelief(GenRng& rng, double amplitude_m,
+                                                 double feature_m) {
   const int octaves = rng.Int(2, 3);
   std::vector<Relief> r;
   std::vector<double> amp;
@@ -63,8 +65,8 @@ void AddGround(World& w, GenRng& rng, const Eigen::AlignedBox2d& box, double ste
                const std::function<double(double, double)>& height) {
   const GenSurface s = DrawSurface(w.name + "/ground", rng);
   const int m = AddSurfaceMaterial(w, s);
-  w.meshes.push_back(MakeHeightField(w.name + "/ground", box.min().x(), box.max().x(), box.min().y(),
-                                     box.max().y(), step_m, height, m));
+  w.meshes.push_back(MakeHeightField(w.name + "/ground", box.min().x(), box.max().x(),
+                                     box.min().y(), box.max().y(), step_m, height, m));
   MapUvs(w.meshes.back(), s);
 }
 
@@ -118,10 +120,14 @@ World Basins(std::uint32_t seed, const std::string& name) {
   // Beside the longest wall, 1 m in and 1 m above the floor.
   int best = 0;
   for (int i = 1; i < n; ++i) {
-    const auto len = [&](int k) { return (poly[static_cast<std::size_t>((k + 1) % n)] - poly[static_cast<std::size_t>(k)]).norm(); };
+    const auto len = [&](int k) {
+      return (poly[static_cast<std::size_t>((k + 1) % n)] - poly[static_cast<std::size_t>(k)])
+          .norm();
+    };
     if (len(i) > len(best)) best = i;
   }
-  w.start = StartBesideWall(poly[static_cast<std::size_t>(best)], poly[static_cast<std::size_t>((best + 1) % n)], 1.0, 0.0);
+  w.start = StartBesideWall(poly[static_cast<std::size_t>(best)],
+                            poly[static_cast<std::size_t>((best + 1) % n)], 1.0, 0.0);
   w.start.p_WB.z() = floor(w.start.p_WB.x(), w.start.p_WB.y()) + 1.0;
   return w;
 }
@@ -199,7 +205,8 @@ World Hills(std::uint32_t seed, const std::string& name) {
     }
     return z;
   };
-  AddGround(w, rng, Eigen::AlignedBox2d(Eigen::Vector2d(-80, -80), Eigen::Vector2d(80, 80)), 0.5, height);
+  AddGround(w, rng, Eigen::AlignedBox2d(Eigen::Vector2d(-80, -80), Eigen::Vector2d(80, 80)), 0.5,
+            height);
   const double y0 = rng.Uniform(-30.0, 30.0);
   w.start.p_WB = {-70.0, y0, height(-70.0, y0) + 1.0};
   w.start.yaw_rad = 0.0;

@@ -40,7 +40,8 @@ void WriteObj(const World& w, bool textureless, const fs::path& dir, const std::
     used[static_cast<std::size_t>(m.material)] = true;
     const bool uv = m.uvs.size() == m.positions_W.size() && !m.uvs.empty();
     obj << "o " << m.name << "\nusemtl m" << m.material << "\n";
-    for (const auto& p : m.positions_W) obj << "v " << Num(p.x()) << ' ' << Num(p.y()) << ' ' << Num(p.z()) << '\n';
+    for (const auto& p : m.positions_W)
+      obj << "v " << Num(p.x()) << ' ' << Num(p.y()) << ' ' << Num(p.z()) << '\n';
     if (uv) {
       for (const auto& t : m.uvs) obj << "vt " << Num(t.x()) << ' ' << Num(t.y()) << '\n';
     }
@@ -77,9 +78,11 @@ void WriteObj(const World& w, bool textureless, const fs::path& dir, const std::
 void WriteWorldFiles(const World& w, const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir / "textures", ec);
-  if (ec) throw std::runtime_error((dir / "textures").string() + ": cannot create: " + ec.message());
+  if (ec)
+    throw std::runtime_error((dir / "textures").string() + ": cannot create: " + ec.message());
   bool any_flat = false;
-  for (const auto& m : w.meshes) any_flat = any_flat || w.materials[static_cast<std::size_t>(m.material)].textureless;
+  for (const auto& m : w.meshes)
+    any_flat = any_flat || w.materials[static_cast<std::size_t>(m.material)].textureless;
   WriteObj(w, false, dir, "world");
   if (any_flat) WriteObj(w, true, dir, "textureless");
   std::ostringstream y;
@@ -87,7 +90,8 @@ void WriteWorldFiles(const World& w, const fs::path& dir) {
     << "name: \"" << w.name << "\"\n"
     << "is_3d: " << (w.is_3d ? "true" : "false") << '\n'
     << "start: {position: [" << Num(w.start.p_WB.x()) << ", " << Num(w.start.p_WB.y()) << ", "
-    << Num(w.start.p_WB.z()) << "], yaw_deg: " << Num(w.start.yaw_rad * 180.0 / 3.14159265358979323846) << "}\n"
+    << Num(w.start.p_WB.z())
+    << "], yaw_deg: " << Num(w.start.yaw_rad * 180.0 / 3.14159265358979323846) << "}\n"
     << "meshes:\n  - name: textured\n    file: world.obj\n    up_axis: z\n";
   if (any_flat) {
     y << "  - name: textureless\n    file: textureless.obj\n    up_axis: z\n"

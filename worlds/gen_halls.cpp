@@ -63,7 +63,8 @@ std::vector<Edge> DrawCorridors(GenRng& rng) {
       if (std::find(visited.begin(), visited.end(), m) == visited.end()) options.push_back(m);
     }
     if (options.empty()) return -1;
-    const int to = options[static_cast<std::size_t>(rng.Int(0, static_cast<int>(options.size()) - 1))];
+    const int to =
+        options[static_cast<std::size_t>(rng.Int(0, static_cast<int>(options.size()) - 1))];
     edges.push_back({from, to, 0.5 * rng.Int(5, 8)});
     visited.push_back(to);
     return to;
@@ -73,7 +74,8 @@ std::vector<Edge> DrawCorridors(GenRng& rng) {
   for (int k = rng.Int(4, 7); k > 0 && at >= 0; --k) at = grow(at);
   for (int b = rng.Int(1, 2); b > 0; --b) {
     for (int tries = 0; tries < 20; ++tries) {
-      const int from = visited[static_cast<std::size_t>(rng.Int(0, static_cast<int>(visited.size()) - 1))];
+      const int from =
+          visited[static_cast<std::size_t>(rng.Int(0, static_cast<int>(visited.size()) - 1))];
       if (grow(from) >= 0) break;
     }
   }
@@ -171,7 +173,8 @@ World Halls(std::uint32_t seed, const std::string& name) {
   World w;
   w.name = name;
   for (std::size_t i = 0; i < walls.size(); ++i) {
-    AddTexturedWall(w, rng, "wall" + std::to_string(i), walls[i].a, walls[i].b, 0.0, kWallHeight_m, 0.25);
+    AddTexturedWall(w, rng, "wall" + std::to_string(i), walls[i].a, walls[i].b, 0.0, kWallHeight_m,
+                    0.25);
   }
   std::vector<std::size_t> order(walls.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;

@@ -24,7 +24,10 @@ std::vector<double> DrawAngles(GenRng& rng, int n) {
   std::vector<Corner> cls(static_cast<std::size_t>(n));
   for (auto& c : cls) {
     const double u = rng.Uniform01();
-    c = u < 0.15 ? Corner::kAcute : u < 0.45 ? Corner::kRight : u < 0.70 ? Corner::kReflex : Corner::kObtuse;
+    c = u < 0.15   ? Corner::kAcute
+        : u < 0.45 ? Corner::kRight
+        : u < 0.70 ? Corner::kReflex
+                   : Corner::kObtuse;
   }
   // Three distinct positions get the required classes.
   const int i0 = rng.Int(0, n - 1), i1 = (i0 + rng.Int(1, n - 1)) % n;
@@ -36,10 +39,18 @@ std::vector<double> DrawAngles(GenRng& rng, int n) {
   std::vector<double> a(cls.size()), lo(cls.size()), hi(cls.size());
   for (std::size_t i = 0; i < cls.size(); ++i) {
     switch (cls[i]) {
-      case Corner::kAcute: lo[i] = hi[i] = a[i] = rng.Uniform(30.0, 80.0); break;
-      case Corner::kRight: lo[i] = hi[i] = a[i] = 90.0; break;
-      case Corner::kObtuse: lo[i] = 100.0, hi[i] = 170.0, a[i] = rng.Uniform(lo[i], hi[i]); break;
-      case Corner::kReflex: lo[i] = 200.0, hi[i] = 270.0, a[i] = rng.Uniform(lo[i], hi[i]); break;
+      case Corner::kAcute:
+        lo[i] = hi[i] = a[i] = rng.Uniform(30.0, 80.0);
+        break;
+      case Corner::kRight:
+        lo[i] = hi[i] = a[i] = 90.0;
+        break;
+      case Corner::kObtuse:
+        lo[i] = 100.0, hi[i] = 170.0, a[i] = rng.Uniform(lo[i], hi[i]);
+        break;
+      case Corner::kReflex:
+        lo[i] = 200.0, hi[i] = 270.0, a[i] = rng.Uniform(lo[i], hi[i]);
+        break;
     }
   }
   double deficit = (n - 2) * 180.0;
@@ -48,7 +59,8 @@ std::vector<double> DrawAngles(GenRng& rng, int n) {
   for (std::size_t i = 0; i < a.size(); ++i) room += deficit > 0 ? hi[i] - a[i] : a[i] - lo[i];
   if (room < std::abs(deficit)) return {};
   const double f = room > 0.0 ? std::abs(deficit) / room : 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) a[i] += deficit > 0 ? f * (hi[i] - a[i]) : -f * (a[i] - lo[i]);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    a[i] += deficit > 0 ? f * (hi[i] - a[i]) : -f * (a[i] - lo[i]);
   return a;
 }
 
@@ -71,7 +83,8 @@ std::vector<Eigen::Vector2d> DrawPolygon(GenRng& rng, const std::vector<double>&
   if (l.minCoeff() < 3.0) return {};
   std::vector<Eigen::Vector2d> v(static_cast<std::size_t>(n));
   v[0] = Eigen::Vector2d::Zero();
-  for (int i = 0; i + 1 < n; ++i) v[static_cast<std::size_t>(i + 1)] = v[static_cast<std::size_t>(i)] + l[i] * A.col(i);
+  for (int i = 0; i + 1 < n; ++i)
+    v[static_cast<std::size_t>(i + 1)] = v[static_cast<std::size_t>(i)] + l[i] * A.col(i);
   for (int i = 0; i < n; ++i) {
     for (int j = i + 2; j < n; ++j) {
       if (i == 0 && j == n - 1) continue;  // adjacent through vertex 0
@@ -92,19 +105,22 @@ struct Obstacle {
 
 /// A pillar or free-standing wall inside the polygon, kMinPassage_m (+ margin)
 /// from every wall and obstacle so far; nullopt after 300 failed draws.
-std::optional<Obstacle> PlaceObstacle(GenRng& rng, bool pillar, const std::vector<Eigen::Vector2d>& poly,
+std::optional<Obstacle> PlaceObstacle(GenRng& rng, bool pillar,
+                                      const std::vector<Eigen::Vector2d>& poly,
                                       const std::vector<Seg>& taken) {
   Eigen::AlignedBox2d box;
   for (const auto& p : poly) box.extend(p);
   for (int k = 0; k < 300; ++k) {
     Obstacle o;
     o.pillar = pillar;
-    o.centre = {rng.Uniform(box.min().x(), box.max().x()), rng.Uniform(box.min().y(), box.max().y())};
+    o.centre = {rng.Uniform(box.min().x(), box.max().x()),
+                rng.Uniform(box.min().y(), box.max().y())};
     o.axis = RandomDirection(rng);
     o.half_m = pillar ? rng.Uniform(0.2, 0.6) : rng.Uniform(1.0, 2.5);
     if (!InsidePolygon(o.centre, poly)) continue;
-    o.segs = pillar ? PillarSegments(o.centre, o.half_m, o.axis)
-                    : std::vector<Seg>{{o.centre - o.half_m * o.axis, o.centre + o.half_m * o.axis}};
+    o.segs = pillar
+                 ? PillarSegments(o.centre, o.half_m, o.axis)
+                 : std::vector<Seg>{{o.centre - o.half_m * o.axis, o.centre + o.half_m * o.axis}};
     bool ok = true;
     for (const Seg& s : o.segs) {
       for (const Seg& t : taken) ok = ok && SegmentDistance(s, t) >= kMinPassage_m + 0.1;
@@ -126,7 +142,8 @@ std::optional<World> TryRoom(GenRng& rng, const std::string& name) {
   World w;
   w.name = name;
   std::vector<Seg> walls;
-  for (std::size_t i = 0; i < poly.size(); ++i) walls.push_back({poly[i], poly[(i + 1) % poly.size()]});
+  for (std::size_t i = 0; i < poly.size(); ++i)
+    walls.push_back({poly[i], poly[(i + 1) % poly.size()]});
   std::vector<Seg> taken = walls;
   std::vector<Obstacle> obstacles;
   const int n_pillars = rng.Int(0, 2), n_free = rng.Int(n_pillars == 0 ? 1 : 0, 2);
@@ -137,7 +154,8 @@ std::optional<World> TryRoom(GenRng& rng, const std::string& name) {
     }
   }
   for (std::size_t i = 0; i < walls.size(); ++i) {
-    AddTexturedWall(w, rng, "wall" + std::to_string(i), walls[i].a, walls[i].b, 0.0, kWallHeight_m, 0.3);
+    AddTexturedWall(w, rng, "wall" + std::to_string(i), walls[i].a, walls[i].b, 0.0, kWallHeight_m,
+                    0.3);
   }
   int n_p = 0, n_f = 0;
   for (const Obstacle& o : obstacles) {

@@ -22,8 +22,9 @@ void AddOctave(std::vector<double>& out, int cells_u, int cells_v, double amplit
                std::uint64_t seed) {
   std::vector<double> lattice(static_cast<std::size_t>(cells_u) * cells_v);
   for (std::size_t k = 0; k < lattice.size(); ++k) {
-    lattice[k] = static_cast<double>(GenRng::Hash(seed ^ (k * 0xD1B54A32D192ED03ULL)) >> 11) *
-                     0x1.0p-53 - 0.5;
+    lattice[k] =
+        static_cast<double>(GenRng::Hash(seed ^ (k * 0xD1B54A32D192ED03ULL)) >> 11) * 0x1.0p-53 -
+        0.5;
   }
   const auto weight = [](double f) { return f * f * (3.0 - 2.0 * f); };
   for (int y = 0; y < kTexels; ++y) {
@@ -54,8 +55,8 @@ cv::Mat ToImage(const std::vector<double>& v, int width, int height, double mean
   cv::Mat img(height, width, CV_8UC1);
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      const double g = std::clamp(mean + gain * (v[static_cast<std::size_t>(y) * width + x] - m),
-                                  0.02, 0.98);
+      const double g =
+          std::clamp(mean + gain * (v[static_cast<std::size_t>(y) * width + x] - m), 0.02, 0.98);
       img.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(g * 255.0 + 0.5);
     }
   }
@@ -83,8 +84,9 @@ std::vector<double> Noise(GenRng& rng, int k0, int k1, int stretch, double per_o
 /// rescaled.
 cv::Mat PhotoCrop(GenRng& rng, double mean, double sd_scale, std::string* source) {
   const auto& files = PhotoFiles();
-  const std::string path = DataDir() + "/" + files[static_cast<std::size_t>(
-                                                   rng.Int(0, static_cast<int>(files.size()) - 1))];
+  const std::string path =
+      DataDir() + "/" +
+      files[static_cast<std::size_t>(rng.Int(0, static_cast<int>(files.size()) - 1))];
   const cv::Mat photo = cv::imread(path, cv::IMREAD_GRAYSCALE);
   if (photo.empty()) throw std::runtime_error(path + ": cannot read the photograph");
   const int max_side = std::min({photo.cols, photo.rows, 384});
@@ -109,19 +111,24 @@ cv::Mat PhotoCrop(GenRng& rng, double mean, double sd_scale, std::string* source
 
 const char* TextureClassName(TextureClass c) {
   switch (c) {
-    case TextureClass::kFine: return "fine";
-    case TextureClass::kCoarse: return "coarse";
-    case TextureClass::kStripes: return "stripes";
-    case TextureClass::kLowContrast: return "low_contrast";
-    case TextureClass::kPhoto: return "photo";
+    case TextureClass::kFine:
+      return "fine";
+    case TextureClass::kCoarse:
+      return "coarse";
+    case TextureClass::kStripes:
+      return "stripes";
+    case TextureClass::kLowContrast:
+      return "low_contrast";
+    case TextureClass::kPhoto:
+      return "photo";
   }
   return "?";
 }
 
 const std::vector<std::string>& PhotoFiles() {
   static const std::vector<std::string> files = {
-      "middlebury/RubberWhale/frame10.png", "textures/dimetrodon_frame10.png",
-      "meshes/spot/spot_texture.png",       "meshes/spider_obj/wal67ar_small.jpg",
+      "middlebury/RubberWhale/frame10.png",  "textures/dimetrodon_frame10.png",
+      "meshes/spot/spot_texture.png",        "meshes/spider_obj/wal67ar_small.jpg",
       "meshes/spider_obj/wal69ar_small.jpg", "meshes/spider_obj/drkwood2.jpg",
       "meshes/spider_obj/SpiderTex.jpg"};
   return files;

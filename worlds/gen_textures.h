@@ -32,7 +32,7 @@ std::string DataDir();
 struct GenSurface {
   render::Material material;
   TextureClass cls = TextureClass::kFine;
-  double tile_m = 1.0;     ///< Metres per repeat of the image.
+  double tile_m = 1.0;  ///< Metres per repeat of the image.
   /// Rotation of the pattern on the surface, as a unit vector (cos, sin) drawn
   /// by normalising a uniform draw (no libm trigonometry).
   double cos_a = 1.0, sin_a = 0.0;

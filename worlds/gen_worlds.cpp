@@ -36,7 +36,8 @@ std::uint32_t ParseGenSeed(const std::string& text, const std::string& context) 
     if (ok) v = v * 10 + static_cast<std::uint64_t>(c - '0');
   }
   if (!ok || v > 0xFFFFFFFFULL) {
-    throw std::invalid_argument(context + ": seed must be an integer in [0, 2^32), got '" + text + "'");
+    throw std::invalid_argument(context + ": seed must be an integer in [0, 2^32), got '" + text +
+                                "'");
   }
   return static_cast<std::uint32_t>(v);
 }

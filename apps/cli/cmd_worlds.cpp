@@ -31,10 +31,12 @@ struct WorldsArgs {
 
 /// Ground height seen from above (downward rays on a grid), colour-coded, with
 /// the start marked: for the 3D families.
-cv::Mat DrawElevation(const render::Scene& scene, const worlds::StartPose& start, const std::string& title) {
+cv::Mat DrawElevation(const render::Scene& scene, const worlds::StartPose& start,
+                      const std::string& title) {
   const Eigen::AlignedBox3d b = scene.bounds_W();
   const double step = std::max(0.1, std::max(b.sizes().x(), b.sizes().y()) / 800.0);
-  const int w = static_cast<int>(b.sizes().x() / step) + 1, h = static_cast<int>(b.sizes().y() / step) + 1;
+  const int w = static_cast<int>(b.sizes().x() / step) + 1,
+            h = static_cast<int>(b.sizes().y() / step) + 1;
   cv::Mat z(h, w, CV_64F, cv::Scalar(std::numeric_limits<double>::quiet_NaN()));
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (int r = 0; r < h; ++r) {
@@ -52,7 +54,9 @@ cv::Mat DrawElevation(const render::Scene& scene, const worlds::StartPose& start
   for (int r = 0; r < h; ++r) {
     for (int c = 0; c < w; ++c) {
       const double v = z.at<double>(r, c);
-      if (std::isfinite(v)) grey.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(255.0 * (v - lo) / std::max(1e-9, hi - lo));
+      if (std::isfinite(v))
+        grey.at<std::uint8_t>(r, c) =
+            static_cast<std::uint8_t>(255.0 * (v - lo) / std::max(1e-9, hi - lo));
     }
   }
   cv::Mat img;
@@ -65,13 +69,16 @@ cv::Mat DrawElevation(const render::Scene& scene, const worlds::StartPose& start
   cv::line(img, p, q, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
   cv::Mat framed(img.rows + 40, img.cols, CV_8UC3, cv::Scalar(255, 255, 255));
   img.copyTo(framed(cv::Rect(0, 40, img.cols, img.rows)));
-  cv::putText(framed, fmt::format("{}: height {:.1f} (dark) to {:.1f} m (yellow), start in red", title, lo, hi),
-              {8, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(
+      framed,
+      fmt::format("{}: height {:.1f} (dark) to {:.1f} m (yellow), start in red", title, lo, hi),
+      {8, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   return framed;
 }
 
 void Run(const WorldsArgs& a) {
-  if (a.family.empty()) throw std::invalid_argument("--family is required (rooms, halls, basins, canyons, hills)");
+  if (a.family.empty())
+    throw std::invalid_argument("--family is required (rooms, halls, basins, canyons, hills)");
   if (a.seed.empty()) throw std::invalid_argument("--seed is required");
   const std::uint32_t seed = worlds::ParseGenSeed(a.seed, "--seed");
   worlds::World world;
@@ -105,8 +112,11 @@ void Run(const WorldsArgs& a) {
   path.t_s = {0.0};
   path.clearance_m = {0.0};
   render::WritePng(out.Path("top.png").string(),
-                   loop::DrawMap(walls, flat, path, fmt::format("{}: slice at z = {:.2f} m", world.name, slice_z)));
-  if (world.is_3d) render::WritePng(out.Path("elevation.png").string(), DrawElevation(scene, world.start, world.name));
+                   loop::DrawMap(walls, flat, path,
+                                 fmt::format("{}: slice at z = {:.2f} m", world.name, slice_z)));
+  if (world.is_3d)
+    render::WritePng(out.Path("elevation.png").string(),
+                     DrawElevation(scene, world.start, world.name));
 
   std::map<std::string, int> classes;
   for (const auto& m : world.materials) {
@@ -115,15 +125,17 @@ void Run(const WorldsArgs& a) {
   nlohmann::ordered_json j;
   j["world"] = world.name;
   j["is_3d"] = world.is_3d;
-  j["start"] = {world.start.p_WB.x(), world.start.p_WB.y(), world.start.p_WB.z(), world.start.yaw_rad};
+  j["start"] = {world.start.p_WB.x(), world.start.p_WB.y(), world.start.p_WB.z(),
+                world.start.yaw_rad};
   j["meshes"] = world.meshes.size();
   j["materials"] = world.materials.size();
   j["texture_classes"] = classes;
   j["wall_segments_at_start_height"] = walls.size();
   loop::WriteFileAtomic(out.Path("world.json"), j.dump(2) + "\n");
   out.Commit();
-  std::printf("%s: %s, %zu meshes, %zu materials (world.yaml, world.obj, top.png)\n", out_dir.string().c_str(),
-              world.name.c_str(), world.meshes.size(), world.materials.size());
+  std::printf("%s: %s, %zu meshes, %zu materials (world.yaml, world.obj, top.png)\n",
+              out_dir.string().c_str(), world.name.c_str(), world.meshes.size(),
+              world.materials.size());
 }
 
 }  // namespace

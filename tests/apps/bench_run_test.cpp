@@ -53,6 +53,19 @@ TEST(BenchSpec, NoVaryIsOneRun) {
   EXPECT_TRUE(runs[0].params.empty());
 }
 
+TEST(BenchSpec, PrefixedRangesListGeneratedWorlds) {
+  const auto spec = ParseBenchSpec(
+      "vary:\n  world: [gen:rooms:1001..1003, gen:halls:7..7, corner_room]\n", "s");
+  ASSERT_EQ(spec.vary.size(), 1u);
+  const std::vector<std::string> expected = {"gen:rooms:1001", "gen:rooms:1002", "gen:rooms:1003",
+                                             "gen:halls:7", "corner_room"};
+  EXPECT_EQ(spec.vary[0].values, expected);
+  EXPECT_THAT(MessageOf([] { ParseBenchSpec("vary:\n  world: gen:rooms:9..2\n", "s.yaml"); }),
+              HasSubstr("s.yaml:2: 'world': expected an integer range A..B or PREFIX:A..B"));
+  EXPECT_THAT(MessageOf([] { ParseBenchSpec("vary:\n  world: gen:rooms:a..2\n", "s.yaml"); }),
+              HasSubstr("got 'gen:rooms:a..2'"));
+}
+
 TEST(BenchSpec, ErrorsNameTheFileAndLine) {
   EXPECT_THAT(MessageOf([] { ParseBenchSpec("vary:\n  seed: [1, 2\n", "s.yaml"); }),
               HasSubstr("s.yaml:"));

@@ -18,8 +18,9 @@ TEST_F(GenSmoke, DISABLED_RenderedThirtySecondsWithoutContact) {
   int k = 0;
   for (const char* world : {"gen:rooms:1", "gen:rooms:2", "gen:halls:1"}) {
     const fs::path out = dir_ / ("smoke" + std::to_string(k++));
-    const CliResult r = Run(std::string("sim --world ") + world +
-                            " --sensor rendered --duration 30s --no-progress --out '" + out.string() + "'");
+    const CliResult r =
+        Run(std::string("sim --world ") + world +
+            " --sensor rendered --duration 30s --no-progress --out '" + out.string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_THAT(Slurp(out / "summary.json"), ::testing::HasSubstr("\"collisions\": 0,")) << world;
   }

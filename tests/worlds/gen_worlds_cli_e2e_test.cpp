@@ -18,7 +18,8 @@ TEST_F(WorldsCli, WritesFilesThatLoadBackAsTheGeneratedWorld) {
   const fs::path out = dir_ / "rooms4";
   const CliResult r = Run("worlds --family rooms --seed 4 --out '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* f : {"world.yaml", "world.obj", "world.mtl", "walls.csv", "world.json", "top.png"}) {
+  for (const char* f :
+       {"world.yaml", "world.obj", "world.mtl", "walls.csv", "world.json", "top.png"}) {
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   }
   EXPECT_FALSE(cv::imread((out / "top.png").string()).empty());
@@ -67,8 +68,9 @@ TEST_F(WorldsCli, BadFamilyOrSeedFailsWithOneLine) {
 
 TEST_F(WorldsCli, SimFliesAGeneratedWorld) {
   const fs::path out = dir_ / "sim";
-  const CliResult r = Run("sim --world gen:rooms:4 --sensor ideal --duration 2s --no-progress --out '" +
-                          out.string() + "'");
+  const CliResult r =
+      Run("sim --world gen:rooms:4 --sensor ideal --duration 2s --no-progress --out '" +
+          out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(Slurp(out / "summary.json"), HasSubstr("\"world\": \"gen:rooms:4\""));
 }

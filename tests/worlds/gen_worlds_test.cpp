@@ -3,8 +3,11 @@
 // generator: from the horizontal slice of the built meshes, by ray casting
 // against the Embree scene, and from the texture images themselves.
 
+#include "worlds/gen_worlds.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
@@ -12,13 +15,11 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
-#include <unistd.h>
 
 #include "render/scene.h"
 #include "worlds/gen_export.h"
 #include "worlds/gen_rng.h"
 #include "worlds/gen_textures.h"
-#include "worlds/gen_worlds.h"
 
 namespace wallflow::worlds {
 namespace {
@@ -44,7 +45,8 @@ struct Wall {
 /// The slice at height z as chains of walls (closed loops and open chains).
 struct Layout {
   std::vector<Wall> walls;
-  std::vector<std::vector<Vector2d>> loops;  ///< Closed chains' vertices, per chain id (empty if open).
+  std::vector<std::vector<Vector2d>>
+      loops;  ///< Closed chains' vertices, per chain id (empty if open).
   std::vector<int> chain_size;
   int outer = -1;  ///< The closed chain with the largest area.
 
@@ -69,7 +71,8 @@ bool Inside(const Vector2d& p, const std::vector<Vector2d>& poly) {
   bool in = false;
   for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
     if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x()) {
+        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) +
+                    poly[i].x()) {
       in = !in;
     }
   }
@@ -97,11 +100,16 @@ Layout Slice(const render::Scene& scene, double z) {
       for (std::size_t k = 0; k < segs.size(); ++k) {
         if (used[k]) continue;
         const Vector2d a = segs[k].a_W, b = segs[k].b_W;
-        if (same(pts.back(), a)) pts.push_back(b);
-        else if (same(pts.back(), b)) pts.push_back(a);
-        else if (same(pts.front(), a)) pts.insert(pts.begin(), b);
-        else if (same(pts.front(), b)) pts.insert(pts.begin(), a);
-        else continue;
+        if (same(pts.back(), a))
+          pts.push_back(b);
+        else if (same(pts.back(), b))
+          pts.push_back(a);
+        else if (same(pts.front(), a))
+          pts.insert(pts.begin(), b);
+        else if (same(pts.front(), b))
+          pts.insert(pts.begin(), a);
+        else
+          continue;
         used[k] = grew = true;
       }
     }
@@ -115,8 +123,10 @@ Layout Slice(const render::Scene& scene, double z) {
         corners.push_back(pts[i]);
         continue;
       }
-      const Vector2d d1 = (pts[i] - pts[(i + n - 1) % n]).normalized(), d2 = (pts[(i + 1) % n] - pts[i]).normalized();
-      if (std::abs(Cross(d1, d2)) > 1e-4 || d1.dot(d2) < 0) corners.push_back(pts[i]);  // float slice
+      const Vector2d d1 = (pts[i] - pts[(i + n - 1) % n]).normalized(),
+                     d2 = (pts[(i + 1) % n] - pts[i]).normalized();
+      if (std::abs(Cross(d1, d2)) > 1e-4 || d1.dot(d2) < 0)
+        corners.push_back(pts[i]);  // float slice
     }
     const int chain = static_cast<int>(L.chain_size.size());
     const std::size_t m = corners.size(), nw = closed ? m : m - 1;
@@ -138,7 +148,8 @@ Layout Slice(const render::Scene& scene, double z) {
 bool Free(const Layout& L, const Vector2d& p) {
   if (L.outer < 0 || !Inside(p, L.loops[static_cast<std::size_t>(L.outer)])) return false;
   for (std::size_t c = 0; c < L.loops.size(); ++c) {
-    if (static_cast<int>(c) != L.outer && !L.loops[c].empty() && Inside(p, L.loops[c])) return false;
+    if (static_cast<int>(c) != L.outer && !L.loops[c].empty() && Inside(p, L.loops[c]))
+      return false;
   }
   return true;
 }
@@ -154,7 +165,8 @@ double NarrowestPassage(const render::Scene& scene, const Layout& L, double z, s
       for (int side : {-1, 1}) {
         const Vector2d o = w.a + s * t + side * 1e-3 * n;
         if (!Free(L, o)) continue;
-        const auto hit = scene.Intersect({o.x(), o.y(), z}, {side * n.x(), side * n.y(), 0.0}, 100.0);
+        const auto hit =
+            scene.Intersect({o.x(), o.y(), z}, {side * n.x(), side * n.y(), 0.0}, 100.0);
         if (!hit) continue;
         const Vector2d q = o + hit->range_m * side * n;
         if (L.Adjacent(w, L.Nearest(q))) continue;
@@ -178,7 +190,8 @@ void ExpectStartBesideWall(const World& w, const render::Scene& scene, const Lay
   EXPECT_NEAR(hit->range_m, 1.0, 0.01) << w.name;
   const Wall& wall = L.Nearest(p.head<2>() + left.head<2>());
   const Vector2d h(std::cos(w.start.yaw_rad), std::sin(w.start.yaw_rad));
-  EXPECT_LT(std::abs(Cross(h, (wall.b - wall.a).normalized())), 1e-6) << w.name << ": heading not along the wall";
+  EXPECT_LT(std::abs(Cross(h, (wall.b - wall.a).normalized())), 1e-6)
+      << w.name << ": heading not along the wall";
 }
 
 TEST(GenRng, SplitMix64MatchesThePublishedSequence) {
@@ -206,7 +219,8 @@ TEST(GenRng, RangesAreRespectedAndRoughlyUniform) {
 
 TEST(GenWorlds, SameSeedSameBytesOtherSeedOtherWorld) {
   for (const auto& family : GeneratedFamilies()) {
-    const World a = GenerateWorld(family, 7), b = GenerateWorld(family, 7), c = GenerateWorld(family, 8);
+    const World a = GenerateWorld(family, 7), b = GenerateWorld(family, 7),
+                c = GenerateWorld(family, 8);
     ASSERT_EQ(a.meshes.size(), b.meshes.size()) << family;
     for (std::size_t i = 0; i < a.meshes.size(); ++i) {
       ASSERT_EQ(a.meshes[i].positions_W, b.meshes[i].positions_W) << family;
@@ -243,8 +257,10 @@ TEST(GenWorlds, RoomsAreSimplePolygonsWithEveryCornerClassAndWidePassages) {
     if (SignedArea(poly) < 0) std::reverse(poly.begin(), poly.end());
     int acute = 0, right = 0, reflex = 0;
     for (int i = 0; i < n; ++i) {
-      const Vector2d d1 = poly[static_cast<std::size_t>(i)] - poly[static_cast<std::size_t>((i + n - 1) % n)];
-      const Vector2d d2 = poly[static_cast<std::size_t>((i + 1) % n)] - poly[static_cast<std::size_t>(i)];
+      const Vector2d d1 =
+          poly[static_cast<std::size_t>(i)] - poly[static_cast<std::size_t>((i + n - 1) % n)];
+      const Vector2d d2 =
+          poly[static_cast<std::size_t>((i + 1) % n)] - poly[static_cast<std::size_t>(i)];
       const double interior = 180.0 - std::atan2(Cross(d1, d2), d1.dot(d2)) * 180.0 / kPi;
       acute += interior >= 29.99 && interior <= 80.01;
       right += std::abs(interior - 90.0) < 0.01;
@@ -257,8 +273,10 @@ TEST(GenWorlds, RoomsAreSimplePolygonsWithEveryCornerClassAndWidePassages) {
     for (int i = 0; i < n; ++i) {
       for (int j = i + 2; j < n; ++j) {
         if (i == 0 && j == n - 1) continue;
-        const Vector2d a = poly[static_cast<std::size_t>(i)], b = poly[static_cast<std::size_t>((i + 1) % n)];
-        const Vector2d c = poly[static_cast<std::size_t>(j)], d = poly[static_cast<std::size_t>((j + 1) % n)];
+        const Vector2d a = poly[static_cast<std::size_t>(i)],
+                       b = poly[static_cast<std::size_t>((i + 1) % n)];
+        const Vector2d c = poly[static_cast<std::size_t>(j)],
+                       d = poly[static_cast<std::size_t>((j + 1) % n)];
         const bool cross = (Cross(b - a, c - a) > 0) != (Cross(b - a, d - a) > 0) &&
                            (Cross(d - c, a - c) > 0) != (Cross(d - c, b - c) > 0);
         EXPECT_FALSE(cross) << w.name << ": edges " << i << " and " << j << " cross";
@@ -271,7 +289,8 @@ TEST(GenWorlds, RoomsAreSimplePolygonsWithEveryCornerClassAndWidePassages) {
       if (static_cast<int>(c) == L.outer) continue;
       (L.loops[c].empty() ? free_walls : pillars) += 1;
     }
-    for (const auto& m : w.meshes) textureless += w.materials[static_cast<std::size_t>(m.material)].textureless;
+    for (const auto& m : w.meshes)
+      textureless += w.materials[static_cast<std::size_t>(m.material)].textureless;
   }
   EXPECT_GT(pillars, 0);
   EXPECT_GT(free_walls, 0);
@@ -307,7 +326,8 @@ TEST(GenWorlds, ThreeDStartsOneMetreUpAndTheReliefIsThere) {
       EXPECT_NEAR(p.z() - HeightAt(scene, p.x(), p.y()), 1.0, 0.1) << w.name;
       EXPECT_GE(scene.Clearance(p), 0.85) << w.name;
       if (family != "hills") {  // the wall 1 m on the left
-        const auto hit = scene.Intersect(p, {-std::sin(w.start.yaw_rad), std::cos(w.start.yaw_rad), 0.0}, 10.0);
+        const auto hit =
+            scene.Intersect(p, {-std::sin(w.start.yaw_rad), std::cos(w.start.yaw_rad), 0.0}, 10.0);
         ASSERT_TRUE(hit) << w.name;
         EXPECT_NEAR(hit->range_m, 1.0, 0.05) << w.name;
       }
@@ -319,7 +339,8 @@ TEST(GenWorlds, ThreeDStartsOneMetreUpAndTheReliefIsThere) {
           if (family != "hills" && std::abs(q) > 0.5) continue;
           const Vector2d a = p.head<2>() + s * h + q * Vector2d(-h.y(), h.x());
           const double z0 = HeightAt(scene, a.x(), a.y()), z1 = HeightAt(scene, a.x() + 0.5, a.y());
-          if (!std::isfinite(z0) || !std::isfinite(z1) || z0 > p.z() + 20 || z1 > p.z() + 20) continue;
+          if (!std::isfinite(z0) || !std::isfinite(z1) || z0 > p.z() + 20 || z1 > p.z() + 20)
+            continue;
           lo = std::min(lo, z0), hi = std::max(hi, z0);
           steepest = std::max(steepest, std::abs(z1 - z0) / 0.5);
         }
@@ -401,7 +422,8 @@ TEST(GenTextures, EveryClassIsPresentAndLooksLikeItsClass) {
 }
 
 TEST(GenWorlds, FilesLoadBackAsTheSameWorld) {
-  const fs::path dir = fs::temp_directory_path() / ("wallflow_gen_export_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("wallflow_gen_export_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const World w = GenerateWorld("rooms", 3);
@@ -411,8 +433,12 @@ TEST(GenWorlds, FilesLoadBackAsTheSameWorld) {
   EXPECT_NEAR(back.start.yaw_rad, w.start.yaw_rad, 1e-7);
   EXPECT_FALSE(back.is_3d);
   std::size_t tris = 0, tris_back = 0, flat = 0, flat_back = 0;
-  for (const auto& m : w.meshes) tris += m.triangles.size(), flat += w.materials[static_cast<std::size_t>(m.material)].textureless;
-  for (const auto& m : back.meshes) tris_back += m.triangles.size(), flat_back += back.materials[static_cast<std::size_t>(m.material)].textureless;
+  for (const auto& m : w.meshes)
+    tris += m.triangles.size(),
+        flat += w.materials[static_cast<std::size_t>(m.material)].textureless;
+  for (const auto& m : back.meshes)
+    tris_back += m.triangles.size(),
+        flat_back += back.materials[static_cast<std::size_t>(m.material)].textureless;
   EXPECT_EQ(tris, tris_back);
   EXPECT_GT(flat, 0u);
   EXPECT_EQ(flat, flat_back);
