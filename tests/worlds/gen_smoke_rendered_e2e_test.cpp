@@ -2,9 +2,9 @@
 // 30 s on the rendered sensor at the defaults must not touch a wall.
 //
 // DISABLED: today's defaults do not pass it. Measured on the test seeds
-// (docs/generalization.md): the first rendered contact comes after a median of
-// 14 s (1.9-80 s over 34 flights of gen:rooms:1001-1030 and gen:halls:1001-1004),
-// and none of those flights was contact-free in 5 min. Enable it (drop the
+// (docs/generalization.md): over the 40 rendered flights of gen:rooms:1001-1030
+// and gen:halls:1001-1010 the first contact came after 1.9-80 s (median 15 s),
+// within 30 s in 32 of them, and none was contact-free in 5 min. Enable it (drop the
 // DISABLED_ prefix) when the controller work of issue 13 makes it pass.
 
 #include "tests/apps/cli_harness.h"
