@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "control/frames.h"
 #include "render/simd.h"
 
 namespace wallflow::render {
@@ -459,6 +460,31 @@ bool Scene::SegmentBlocked(const Eigen::Vector3d& a_W, const Eigen::Vector3d& b_
   rtcOccluded1(impl_->scene, &ctx, &ray);
   // Embree sets tfar to -inf when the ray is occluded.
   return ray.tfar < 0.0f;
+}
+
+WallGeometry NearestWall(const Scene& scene, const Eigen::Vector2d& p_W, double height_m,
+                         double yaw_rad, double clearance_m) {
+  WallGeometry g;
+  // Central differences of the distance field at 1 mm; the bounded queries
+  // (clearance + 2 h) return the same distances as unbounded ones.
+  constexpr double kH_m = 1e-3;
+  const double bound = clearance_m + 2 * kH_m + 1e-6;
+  auto c = [&](const Eigen::Vector2d& p) {
+    return scene.Clearance(Eigen::Vector3d(p.x(), p.y(), height_m), bound);
+  };
+  const Eigen::Vector2d ex(kH_m, 0), ey(0, kH_m);
+  const Eigen::Vector2d grad((c(p_W + ex) - c(p_W - ex)) / (2 * kH_m),
+                             (c(p_W + ey) - c(p_W - ey)) / (2 * kH_m));
+  if (!std::isfinite(clearance_m) || !grad.allFinite() || !(grad.norm() > 0.5)) return g;
+  g.valid = true;
+  g.away_W = grad.normalized();
+  const Eigen::Vector2d heading(std::cos(yaw_rad), std::sin(yaw_rad));
+  g.heading_error_rad = std::asin(std::clamp(heading.dot(g.away_W), -1.0, 1.0));
+  // The wall lies along -away_W; its bearing in the body is that direction's
+  // angle minus the yaw, and theta = pi/2 - bearing (EQUATIONS.md (4)).
+  const double bearing = std::atan2(-g.away_W.y(), -g.away_W.x()) - yaw_rad;
+  g.theta_rad = WrapTwoPi(kPi / 2 - bearing);
+  return g;
 }
 
 }  // namespace wallflow::render

@@ -99,4 +99,22 @@ class Scene {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The nearest wall seen from a point at a height: its direction and the heading's
+/// angle to it (the metrics of a 2D flight, and the truth columns of its trajectory).
+struct WallGeometry {
+  bool valid = false;              ///< false: no surface in range, or no horizontal gradient.
+  Eigen::Vector2d away_W{0, 0};    ///< Unit gradient of the clearance field (away from the wall).
+  double heading_error_rad = 0.0;  ///< asin(heading . away_W), in [-pi/2, pi/2].
+  /// The heading relative to that wall in the paper's left-wall convention
+  /// (EQUATIONS.md (4)): pi/2 minus the wall's body bearing, in [0, 2 pi).
+  /// 0: parallel with the wall on the left; pi: parallel with it on the right.
+  double theta_rad = 0.0;
+};
+
+/// From the scene's distance field at (p_W, height_m): central differences at 1 mm
+/// of Scene::Clearance bounded by clearance_m (the clearance at the point) + 2 mm;
+/// yaw_rad is the heading in W.
+WallGeometry NearestWall(const Scene& scene, const Eigen::Vector2d& p_W, double height_m,
+                         double yaw_rad, double clearance_m);
+
 }  // namespace wallflow::render

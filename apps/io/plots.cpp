@@ -44,8 +44,28 @@ void Text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.5,
 
 }  // namespace
 
-cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bool>& textureless,
-                const MapPath& path, const std::string& title) {
+namespace {
+
+const cv::Scalar kMagenta(200, 0, 200), kTickGrey(150, 150, 150);
+
+/// The map's world-to-image transform: the box around the walls and the path,
+/// 10 % larger, at most 900 px a side.
+struct MapCanvas {
+  static constexpr int kMaxSide = 900, kTop = 40, kBottom = 60, kSide = 20;
+  static constexpr int kShift = 4;  // Sub-pixel drawing: coordinates * 16.
+  Eigen::Vector2d lo, hi;
+  double scale = 1.0;  // px per m
+
+  cv::Point2d px(const Eigen::Vector2d& p) const {
+    return cv::Point2d(kSide + (p.x() - lo.x()) * scale, kTop + (hi.y() - p.y()) * scale);
+  }
+  cv::Point fx(const Eigen::Vector2d& p) const {
+    const cv::Point2d q = px(p);
+    return cv::Point(static_cast<int>(std::lround(q.x * 16)), static_cast<int>(std::lround(q.y * 16)));
+  }
+};
+
+MapCanvas FitMap(const std::vector<render::Segment2>& walls, const MapPath& path) {
   Eigen::Vector2d lo(std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::infinity());
   Eigen::Vector2d hi = -lo;
@@ -67,51 +87,26 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
   }
   const Eigen::Vector2d extent = (hi - lo).cwiseMax(Eigen::Vector2d(1.0, 1.0));
   const Eigen::Vector2d mid = 0.5 * (lo + hi);
-  lo = mid - 0.55 * extent;
-  hi = mid + 0.55 * extent;
+  MapCanvas m;
+  m.lo = mid - 0.55 * extent;
+  m.hi = mid + 0.55 * extent;
+  m.scale = MapCanvas::kMaxSide / std::max(m.hi.x() - m.lo.x(), m.hi.y() - m.lo.y());
+  return m;
+}
 
-  constexpr int kMaxSide = 900, kTop = 40, kBottom = 60, kSide = 20;
-  const double scale = kMaxSide / std::max(hi.x() - lo.x(), hi.y() - lo.y());  // px per m
-  const int w = static_cast<int>((hi.x() - lo.x()) * scale) + 2 * kSide;
-  const int h = static_cast<int>((hi.y() - lo.y()) * scale) + kTop + kBottom;
-  cv::Mat img(std::max(h, 200), std::max(w, 420), CV_8UC3, kWhite);
-  auto px = [&](const Eigen::Vector2d& p) {
-    return cv::Point2d(kSide + (p.x() - lo.x()) * scale, kTop + (hi.y() - p.y()) * scale);
-  };
-  constexpr int kShift = 4;  // Sub-pixel drawing: coordinates * 16.
-  auto fx = [&](const Eigen::Vector2d& p) {
-    const cv::Point2d q = px(p);
-    return cv::Point(static_cast<int>(std::lround(q.x * 16)), static_cast<int>(std::lround(q.y * 16)));
-  };
-
-  // Grid every nice metre step.
-  const double grid = NiceLength((hi.x() - lo.x()) / 8.0);
-  for (double x = std::ceil(lo.x() / grid) * grid; x <= hi.x(); x += grid) {
-    cv::line(img, fx({x, lo.y()}), fx({x, hi.y()}), kLightGrey, 1, cv::LINE_8, kShift);
-  }
-  for (double y = std::ceil(lo.y() / grid) * grid; y <= hi.y(); y += grid) {
-    cv::line(img, fx({lo.x(), y}), fx({hi.x(), y}), kLightGrey, 1, cv::LINE_8, kShift);
-  }
-
-  for (std::size_t i = 0; i < walls.size(); ++i) {
-    const bool tl = i < textureless.size() && textureless[i];
-    cv::line(img, fx(walls[i].a_W), fx(walls[i].b_W), tl ? kOrange : kGrey, tl ? 4 : 3,
-             cv::LINE_AA, kShift);
-  }
-
-  const double t0 = path.t_s.empty() ? 0.0 : path.t_s.front();
-  const double t1 = path.t_s.empty() ? 1.0 : path.t_s.back();
+/// The path coloured by time, the wall ticks, collisions, start and end poses.
+void DrawMapPath(cv::Mat& img, const MapCanvas& m, const MapPath& path, double t0, double t1) {
+  constexpr int kShift = MapCanvas::kShift;
   for (std::size_t i = 1; i < path.p_W.size(); ++i) {
     const double f = t1 > t0 ? (path.t_s[i] - t0) / (t1 - t0) : 0.0;
     const cv::Vec3b c = Viridis(f);
-    cv::line(img, fx(path.p_W[i - 1]), fx(path.p_W[i]), cv::Scalar(c[0], c[1], c[2]), 1,
+    cv::line(img, m.fx(path.p_W[i - 1]), m.fx(path.p_W[i]), cv::Scalar(c[0], c[1], c[2]), 1,
              cv::LINE_AA, kShift);
   }
-  const cv::Scalar kMagenta(200, 0, 200), kTickGrey(150, 150, 150);
-  const double tick_m = std::max(0.25, 0.02 * std::max(hi.x() - lo.x(), hi.y() - lo.y()));
+  const double tick_m = std::max(0.25, 0.02 * std::max(m.hi.x() - m.lo.x(), m.hi.y() - m.lo.y()));
   auto tick = [&](const Eigen::Vector2d& p, double dir, const cv::Scalar& colour, int width) {
     const Eigen::Vector2d u(std::cos(dir), std::sin(dir));
-    cv::line(img, fx(p - 0.5 * tick_m * u), fx(p + 0.5 * tick_m * u), colour, width, cv::LINE_AA,
+    cv::line(img, m.fx(p - 0.5 * tick_m * u), m.fx(p + 0.5 * tick_m * u), colour, width, cv::LINE_AA,
              kShift);
   };
   for (const auto& t : path.ticks) {
@@ -119,13 +114,13 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
     if (t.has_estimate) tick(t.p_W, t.estimate_rad, t.held ? kTickGrey : kMagenta, t.held ? 1 : 2);
   }
   for (const auto& c : path.collisions_W) {
-    const cv::Point2d q = px(c);
+    const cv::Point2d q = m.px(c);
     cv::drawMarker(img, cv::Point(static_cast<int>(q.x), static_cast<int>(q.y)), kRed,
                    cv::MARKER_TILTED_CROSS, 12, 2, cv::LINE_AA);
   }
   auto pose_marker = [&](const Eigen::Vector2d& p, double yaw, const cv::Scalar& colour,
                          bool square) {
-    const cv::Point2d q = px(p);
+    const cv::Point2d q = m.px(p);
     const cv::Point c(static_cast<int>(q.x), static_cast<int>(q.y));
     if (square) {
       cv::rectangle(img, c - cv::Point(5, 5), c + cv::Point(5, 5), colour, cv::FILLED);
@@ -138,19 +133,19 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
   };
   pose_marker(path.start_W, path.start_yaw_rad, kGreen, false);
   pose_marker(path.end_W, path.end_yaw_rad, kBlack, true);
+}
 
-  Text(img, title, {kSide, 26}, 0.6, kBlack, 1);
-
-  // Scale bar, bottom left.
-  const double bar_m = NiceLength((hi.x() - lo.x()) / 5.0);
+/// The scale bar (bottom left), the time key (bottom right) and, with ticks, their legend.
+void DrawMapKey(cv::Mat& img, const MapCanvas& m, bool ticks, double t0, double t1) {
+  constexpr int kSide = MapCanvas::kSide;
+  const double bar_m = NiceLength((m.hi.x() - m.lo.x()) / 5.0);
   const int y_bar = img.rows - 35;
-  const int bar_px = static_cast<int>(bar_m * scale);
+  const int bar_px = static_cast<int>(bar_m * m.scale);
   cv::line(img, {kSide, y_bar}, {kSide + bar_px, y_bar}, kBlack, 3);
   cv::line(img, {kSide, y_bar - 6}, {kSide, y_bar + 6}, kBlack, 2);
   cv::line(img, {kSide + bar_px, y_bar - 6}, {kSide + bar_px, y_bar + 6}, kBlack, 2);
   Text(img, fmt::format("{:g} m", bar_m), {kSide, y_bar + 22}, 0.5);
 
-  // Time key, bottom right.
   const int key_w = 160, key_x = img.cols - kSide - key_w;
   for (int i = 0; i < key_w; ++i) {
     const cv::Vec3b c = Viridis(static_cast<double>(i) / (key_w - 1));
@@ -161,8 +156,7 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
   Text(img, "start", {key_x - 150, y_bar + 5}, 0.45, kGreen);
   Text(img, "end", {key_x - 95, y_bar + 5}, 0.45, kBlack);
   Text(img, "x collision", {key_x - 150, y_bar + 24}, 0.45, kRed);
-  if (!path.ticks.empty()) {
-    // Legend of the wall ticks, bottom centre.
+  if (ticks) {
     const int lx = kSide + bar_px + 40, ly = y_bar - 4;
     cv::line(img, {lx, ly}, {lx + 22, ly}, kBlue, 3, cv::LINE_AA);
     Text(img, "nearest wall (true)", {lx + 28, ly + 5}, 0.42, kBlue);
@@ -171,6 +165,36 @@ cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bo
     cv::line(img, {lx + 215, ly + 18}, {lx + 237, ly + 18}, kTickGrey, 1, cv::LINE_AA);
     Text(img, "held", {lx + 243, ly + 23}, 0.42, kTickGrey);
   }
+}
+
+}  // namespace
+
+cv::Mat DrawMap(const std::vector<render::Segment2>& walls, const std::vector<bool>& textureless,
+                const MapPath& path, const std::string& title) {
+  const MapCanvas m = FitMap(walls, path);
+  constexpr int kShift = MapCanvas::kShift;
+  const int w = static_cast<int>((m.hi.x() - m.lo.x()) * m.scale) + 2 * MapCanvas::kSide;
+  const int h = static_cast<int>((m.hi.y() - m.lo.y()) * m.scale) + MapCanvas::kTop + MapCanvas::kBottom;
+  cv::Mat img(std::max(h, 200), std::max(w, 420), CV_8UC3, kWhite);
+
+  // Grid every nice metre step.
+  const double grid = NiceLength((m.hi.x() - m.lo.x()) / 8.0);
+  for (double x = std::ceil(m.lo.x() / grid) * grid; x <= m.hi.x(); x += grid) {
+    cv::line(img, m.fx({x, m.lo.y()}), m.fx({x, m.hi.y()}), kLightGrey, 1, cv::LINE_8, kShift);
+  }
+  for (double y = std::ceil(m.lo.y() / grid) * grid; y <= m.hi.y(); y += grid) {
+    cv::line(img, m.fx({m.lo.x(), y}), m.fx({m.hi.x(), y}), kLightGrey, 1, cv::LINE_8, kShift);
+  }
+  for (std::size_t i = 0; i < walls.size(); ++i) {
+    const bool tl = i < textureless.size() && textureless[i];
+    cv::line(img, m.fx(walls[i].a_W), m.fx(walls[i].b_W), tl ? kOrange : kGrey, tl ? 4 : 3,
+             cv::LINE_AA, kShift);
+  }
+  const double t0 = path.t_s.empty() ? 0.0 : path.t_s.front();
+  const double t1 = path.t_s.empty() ? 1.0 : path.t_s.back();
+  DrawMapPath(img, m, path, t0, t1);
+  Text(img, title, {MapCanvas::kSide, 26}, 0.6, kBlack, 1);
+  DrawMapKey(img, m, !path.ticks.empty(), t0, t1);
   return img;
 }
 

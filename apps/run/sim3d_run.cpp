@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <cmath>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -15,6 +14,7 @@
 #include "apps/io/plots.h"
 #include "apps/io/plots_3d.h"
 #include "apps/io/progress.h"
+#include "apps/io/run_writer.h"
 #include "apps/sim/rendered_sphere_sensor.h"
 #include "vision/flow_estimator.h"
 #include "control/frames.h"
@@ -27,6 +27,13 @@ namespace {
 void RequirePositive(double v, const char* option) {
   if (!(v > 0) || !std::isfinite(v)) {
     throw std::invalid_argument(fmt::format("{}: must be a finite value > 0, got {}", option, v));
+  }
+}
+
+/// Throws "OPTION: must be >= 0 UNIT, got V" for a negative or non-finite v.
+void RequireNonNegative(double v, const char* option, const char* unit) {
+  if (!(v >= 0) || !std::isfinite(v)) {
+    throw std::invalid_argument(fmt::format("{}: must be >= 0{}, got {}", option, unit, v));
   }
 }
 
@@ -81,14 +88,8 @@ void ValidateSim3DConfig(const Sim3DConfig& c) {
     if (c.flow_threads < 1) {
       throw std::invalid_argument(fmt::format("--flow-threads: must be >= 1, got {}", c.flow_threads));
     }
-    if (!(c.image_noise_grey_levels >= 0) || !std::isfinite(c.image_noise_grey_levels)) {
-      throw std::invalid_argument(
-          fmt::format("--image-noise: must be >= 0 grey levels, got {}", c.image_noise_grey_levels));
-    }
-    if (!(c.gyro_noise_rad_per_s >= 0) || !std::isfinite(c.gyro_noise_rad_per_s)) {
-      throw std::invalid_argument(
-          fmt::format("--gyro-noise: must be >= 0 rad/s, got {}", c.gyro_noise_rad_per_s));
-    }
+    RequireNonNegative(c.image_noise_grey_levels, "--image-noise", " grey levels");
+    RequireNonNegative(c.gyro_noise_rad_per_s, "--gyro-noise", " rad/s");
     if (!c.gyro_bias_rad_per_s.allFinite()) {
       throw std::invalid_argument("--gyro-bias: must be finite");
     }
@@ -106,14 +107,8 @@ void ValidateSim3DConfig(const Sim3DConfig& c) {
     throw std::invalid_argument(
         fmt::format("--max-pitch: must be in (0, pi/2] rad, got {}", c.max_pitch_rad));
   }
-  if (!(c.flow_noise_rad_per_s >= 0) || !std::isfinite(c.flow_noise_rad_per_s)) {
-    throw std::invalid_argument(
-        fmt::format("--flow-noise: must be >= 0 rad/s, got {}", c.flow_noise_rad_per_s));
-  }
-  if (!(c.flow_noise_rel >= 0) || !std::isfinite(c.flow_noise_rel)) {
-    throw std::invalid_argument(
-        fmt::format("--flow-noise-rel: must be >= 0, got {}", c.flow_noise_rel));
-  }
+  RequireNonNegative(c.flow_noise_rad_per_s, "--flow-noise", " rad/s");
+  RequireNonNegative(c.flow_noise_rel, "--flow-noise-rel", "");
   if (c.flow_noise_rad_per_s > 0 && c.flow_noise_rel > 0) {
     throw std::invalid_argument("--flow-noise and --flow-noise-rel: give at most one");
   }
@@ -195,19 +190,12 @@ nlohmann::ordered_json RunSim3D(const Sim3DConfig& config, const SimRunOptions& 
   return RunSim3D(world, config, options);
 }
 
-nlohmann::ordered_json RunSim3D(const worlds::World& world, const Sim3DConfig& c,
-                                const SimRunOptions& options) {
-  ValidateSim3DConfig(c);
-  if (options.log_every < 1) {
-    throw std::invalid_argument(fmt::format("--log-every: must be >= 1, got {}", options.log_every));
-  }
-  if (options.write_video) {
-    throw std::invalid_argument("--video: not available with --controller 3d");
-  }
-  const auto wall_start = std::chrono::steady_clock::now();
-  const Laws3D laws = ResolveLaws3D(c.laws, world);
-  const render::Scene scene(world.meshes, world.materials);
+namespace {
 
+/// The start pose: --start, or the world's at pitch 0. Throws if its clearance is
+/// not more than the radius.
+control::Vehicle3DState Start3D(const worlds::World& world, const render::Scene& scene,
+                                const Sim3DConfig& c) {
   control::Vehicle3DState start;
   start.p_W = c.start_p_W ? *c.start_p_W : world.start.p_WB;
   start.yaw_rad = WrapPi(c.start_p_W ? c.start_yaw_rad : world.start.yaw_rad);
@@ -219,7 +207,11 @@ nlohmann::ordered_json RunSim3D(const worlds::World& world, const Sim3DConfig& c
         "--radius {:g} m",
         start.p_W.x(), start.p_W.y(), start.p_W.z(), start_clearance, world.name, c.radius_m));
   }
+  return start;
+}
 
+/// The loop's options for a config and the laws that steer.
+ClosedLoop3DOptions LoopOptions3D(const Sim3DConfig& c, Laws3D laws) {
   ClosedLoop3DOptions o;
   o.speed_m_per_s = c.speed_m_per_s;
   o.dt_s = 1.0 / c.rate_hz;
@@ -245,164 +237,177 @@ nlohmann::ordered_json RunSim3D(const worlds::World& world, const Sim3DConfig& c
   o.seed = c.seed;
   o.collision_radius_m = c.radius_m;
   o.stop_on_collision = true;
+  return o;
+}
 
-  o.record_samples = false;  // streamed through the observer below
+/// The sphere sensor of --sensor: rendered (apps/sim/rendered_sphere_sensor.h) or ideal.
+std::unique_ptr<SphereFlowSensor3D> MakeSphereSensor(const render::Scene& scene, const Sim3DConfig& c,
+                                                     const ClosedLoop3DOptions& o) {
+  if (c.sensor != "rendered") return MakeIdealSphereFlowSensor3D(scene, o);
+  RenderedSphereSensorParams rp;
+  rp.camera = c.camera;
+  rp.flow_method = c.flow_method;
+  rp.flow_threads = c.flow_threads;
+  rp.n_azimuth = c.n_azimuth;
+  rp.n_elevation = c.n_elevation;
+  rp.image_noise_grey_levels = c.image_noise_grey_levels;
+  rp.gyro_noise_rad_per_s = c.gyro_noise_rad_per_s;
+  rp.gyro_bias_rad_per_s = c.gyro_bias_rad_per_s;
+  rp.seed = c.seed;
+  rp.flow_noise_rad_per_s = c.flow_noise_rad_per_s;
+  rp.flow_noise_rel = c.flow_noise_rel;
+  return std::make_unique<RenderedSphereSensor>(scene, rp);
+}
 
-  OutputDir out(options.out_dir);  // Inputs are valid: now the (staging) folder may appear.
-  const fs::path traj_tmp = out.Path(".trajectory.csv.partial");
-  std::ofstream traj(traj_tmp, std::ios::binary | std::ios::trunc);
-  if (!traj) throw std::runtime_error(fmt::format("{}: cannot open", traj_tmp.string()));
-  std::string buffer = Trajectory3DHeader();
-  buffer.reserve(1 << 16);
-
-  const long total = static_cast<long>(std::llround(c.duration_s * c.rate_hz));
-  const long map_stride = std::max(1L, total / 20000);
-  ProgressBar bar("sim 3d", options.progress);
-  bool interrupted = false;
+/// What a 3D flight leaves for the summary and the map: the decimated path (top
+/// view and, against the distance travelled, side view), collisions, altitudes.
+struct Flight3D {
   MapPath path;
   std::vector<double> s_m, z_m, g_m, col_s, col_z;
   double min_alt = std::numeric_limits<double>::infinity(), sum_alt = 0, distance = 0;
   std::size_t n_alt = 0;
-  Eigen::Vector3d prev_p = start.p_W;
   ClosedLoop3DSample last;
   std::int64_t n_samples = 0;
-  const auto observer = [&](const ClosedLoop3DSample& f, long k) {
-    last = f;
-    ++n_samples;
-    distance += (f.state.p_W - prev_p).norm();
+  bool interrupted = false;
+
+  void AddPathPoint(const ClosedLoop3DSample& f) {
+    path.p_W.push_back(f.state.p_W.head<2>());
+    path.t_s.push_back(f.t_s);
+    path.clearance_m.push_back(f.clearance_m);
+    s_m.push_back(distance);
+    z_m.push_back(f.state.p_W.z());
+    g_m.push_back(f.state.p_W.z() - f.altitude_m);  // -inf over nothing: skipped
+  }
+};
+
+/// Steps the loop to its end (or should_stop), logging every log_every-th sample
+/// and every collision to trajectory.csv.
+Flight3D Fly3D(ClosedLoop3D& loop, const control::Vehicle3DState& start, const Sim3DConfig& c,
+               Laws3D laws, const SimRunOptions& options, RunWriter& writer) {
+  Flight3D fl;
+  const long total = loop.steps_total();
+  const long map_stride = std::max(1L, total / 20000);
+  ProgressBar bar("sim 3d", options.progress);
+  Eigen::Vector3d prev_p = start.p_W;
+  while (!loop.done()) {
+    const long k = loop.samples_done();
+    const ClosedLoop3DSample f = loop.Step();
+    fl.last = f;
+    ++fl.n_samples;
+    fl.distance += (f.state.p_W - prev_p).norm();
     prev_p = f.state.p_W;
-    if (std::isfinite(f.altitude_m)) min_alt = std::min(min_alt, f.altitude_m), sum_alt += f.altitude_m, ++n_alt;
+    if (std::isfinite(f.altitude_m)) {
+      fl.min_alt = std::min(fl.min_alt, f.altitude_m);
+      fl.sum_alt += f.altitude_m;
+      ++fl.n_alt;
+    }
     const bool collision = f.clearance_m <= c.radius_m;
-    if (k % options.log_every == 0 || collision) {
-      buffer += Trajectory3DRow(f, collision, laws);
-      if (buffer.size() > (1 << 16) - 512) {
-        traj << buffer;
-        buffer.clear();
-      }
-    }
-    if (k % map_stride == 0 || collision) {
-      path.p_W.push_back(f.state.p_W.head<2>());
-      path.t_s.push_back(f.t_s);
-      path.clearance_m.push_back(f.clearance_m);
-      s_m.push_back(distance);
-      z_m.push_back(f.state.p_W.z());
-      g_m.push_back(f.state.p_W.z() - f.altitude_m);  // -inf over nothing: skipped
-    }
+    if (k % options.log_every == 0 || collision) writer.AddRow(Trajectory3DRow(f, collision, laws));
+    if (k % map_stride == 0 || collision) fl.AddPathPoint(f);
     if (collision) {
-      path.collisions_W.push_back(f.state.p_W.head<2>());
-      col_s.push_back(distance);
-      col_z.push_back(f.state.p_W.z());
+      fl.path.collisions_W.push_back(f.state.p_W.head<2>());
+      fl.col_s.push_back(fl.distance);
+      fl.col_z.push_back(f.state.p_W.z());
     }
     if (options.progress && (k & 255) == 0) {
       bar.Update(static_cast<double>(k) / static_cast<double>(std::max(1L, total)),
                  fmt::format("{:.0f} of {:.0f} s simulated", f.t_s, c.duration_s));
     }
     if (options.should_stop && options.should_stop()) {
-      interrupted = true;
-      return false;
+      fl.interrupted = true;
+      break;
     }
-    return true;
-  };
-  std::unique_ptr<SphereFlowSensor3D> sensor;
-  if (c.sensor == "rendered") {
-    RenderedSphereSensorParams rp;
-    rp.camera = c.camera;
-    rp.flow_method = c.flow_method;
-    rp.flow_threads = c.flow_threads;
-    rp.n_azimuth = c.n_azimuth;
-    rp.n_elevation = c.n_elevation;
-    rp.image_noise_grey_levels = c.image_noise_grey_levels;
-    rp.gyro_noise_rad_per_s = c.gyro_noise_rad_per_s;
-    rp.gyro_bias_rad_per_s = c.gyro_bias_rad_per_s;
-    rp.seed = c.seed;
-    rp.flow_noise_rad_per_s = c.flow_noise_rad_per_s;
-    rp.flow_noise_rel = c.flow_noise_rel;
-    sensor = std::make_unique<RenderedSphereSensor>(scene, rp);
-  } else {
-    sensor = MakeIdealSphereFlowSensor3D(scene, o);
   }
-  const ClosedLoop3DResult r = RunClosedLoop3D(scene, *sensor, start, o, observer);  // validates o
   bar.Finish();
-  traj << buffer;
-  traj.flush();
-  if (!traj) throw std::runtime_error(fmt::format("{}: write failed", traj_tmp.string()));
-  traj.close();
-  std::error_code ec;
-  fs::rename(traj_tmp, out.Path("trajectory.csv"), ec);
-  if (ec) throw std::runtime_error(fmt::format("{}: cannot rename", traj_tmp.string()));
-  if (path.t_s.back() != last.t_s) {
-    path.p_W.push_back(last.state.p_W.head<2>());
-    path.t_s.push_back(last.t_s);
-    path.clearance_m.push_back(last.clearance_m);
-    s_m.push_back(distance);
-    z_m.push_back(last.state.p_W.z());
-    g_m.push_back(last.state.p_W.z() - last.altitude_m);
-  }
+  if (fl.path.t_s.back() != fl.last.t_s) fl.AddPathPoint(fl.last);
+  return fl;
+}
 
-  // Summary: the 2D keys, then the 3D ones. steps = control steps taken (the samples
-  // after the one at t = 0; trajectory.csv holds t = 0 as well).
-  const std::int64_t steps = std::max<std::int64_t>(0, n_samples - 1);
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+/// summary.json: the 2D keys, then the 3D ones. steps = control steps taken (the
+/// samples after the one at t = 0; trajectory.csv holds t = 0 as well).
+nlohmann::ordered_json Summary3D(const worlds::World& world, const Sim3DConfig& c, Laws3D laws,
+                                 const control::Vehicle3DState& start, const ClosedLoop3D& loop,
+                                 const Flight3D& fl, double wall_s, const SimRunOptions& options) {
+  const std::int64_t steps = std::max<std::int64_t>(0, fl.n_samples - 1);
   nlohmann::ordered_json j;
-  j["collisions"] = r.collisions;
+  j["collisions"] = loop.collisions();
   j["steps"] = steps;
-  j["sim_time_s"] = last.t_s;
-  j["min_clearance_m"] = r.min_clearance_m;
-  j["mean_clearance_m"] = r.mean_clearance_m;
-  j["world"] = world.name;
-  j["sensor"] = c.sensor;
-  j["seed"] = c.seed;
-  j["wall_time_s"] = wall_s;
-  j["interrupted"] = interrupted;
+  j["sim_time_s"] = fl.last.t_s;
+  j["min_clearance_m"] = loop.min_clearance_m();
+  j["mean_clearance_m"] = loop.mean_clearance_m();
+  AddRunKeys(j, world.name, c.sensor, c.seed, wall_s, fl.interrupted);
   j["controller"] = "3d";
   j["laws"] = Laws3DName(laws);
   j["steps_per_s"] = wall_s > 0 ? static_cast<double>(steps) / wall_s : 0.0;
-  j["min_altitude_m"] = n_alt > 0 ? min_alt : std::numeric_limits<double>::quiet_NaN();
-  j["mean_altitude_m"] = n_alt > 0 ? sum_alt / static_cast<double>(n_alt) : 0.0;
-  j["distance_travelled_m"] = distance;
+  j["min_altitude_m"] = fl.n_alt > 0 ? fl.min_alt : std::numeric_limits<double>::quiet_NaN();
+  j["mean_altitude_m"] = fl.n_alt > 0 ? fl.sum_alt / static_cast<double>(fl.n_alt) : 0.0;
+  j["distance_travelled_m"] = fl.distance;
   j["start"] = {start.p_W.x(), start.p_W.y(), start.p_W.z(), start.yaw_rad, start.pitch_rad};
-  j["end"] = {last.state.p_W.x(), last.state.p_W.y(), last.state.p_W.z(), last.state.yaw_rad,
-              last.state.pitch_rad};
+  const control::Vehicle3DState& e = fl.last.state;
+  j["end"] = {e.p_W.x(), e.p_W.y(), e.p_W.z(), e.yaw_rad, e.pitch_rad};
   j["collision_policy"] = "stop: the run ends at the first step whose clearance is <= radius";
   j["log_every"] = options.log_every;
-  {
-    const StageTimes& st = r.stage_times;
-    nlohmann::ordered_json t;
-    t["render_ms"] = st.render_ms;
-    t["flow_ms"] = st.flow_ms;
-    t["resample_ms"] = st.resample_ms;
-    t["control_ms"] = st.control_ms;
-    t["ideal_sensor_ms"] = st.ideal_ms;
-    t["note"] = "wall-clock ms summed over the run; the rest is clearance, altitude and logging";
-    j["stage_times"] = t;
-  }
+  const StageTimes st = loop.stage_times();
+  nlohmann::ordered_json t;
+  t["render_ms"] = st.render_ms;
+  t["flow_ms"] = st.flow_ms;
+  t["resample_ms"] = st.resample_ms;
+  t["control_ms"] = st.control_ms;
+  t["ideal_sensor_ms"] = st.ideal_ms;
+  t["note"] = "wall-clock ms summed over the run; the rest is clearance, altitude and logging";
+  j["stage_times"] = t;
   j["config"] = Sim3DConfigJson(c);
-  if (n_alt == 0) j["min_altitude_m"] = nullptr;
+  if (fl.n_alt == 0) j["min_altitude_m"] = nullptr;
+  return j;
+}
 
-  if (options.write_map) {
-    path.start_W = start.p_W.head<2>();
-    path.start_yaw_rad = start.yaw_rad;
-    path.end_W = last.state.p_W.head<2>();
-    path.end_yaw_rad = last.state.yaw_rad;
-    // Top view: the scene cut at the start height (walls; contours of a terrain).
-    const std::vector<render::Segment2> walls = render::SliceAtHeight(scene.meshes(), start.p_W.z());
-    std::vector<bool> textureless(walls.size(), false);
-    for (std::size_t i = 0; i < walls.size(); ++i) {
-      if (walls[i].mesh >= 0) {
-        textureless[i] = scene.material_of(static_cast<unsigned>(walls[i].mesh)).textureless;
-      }
-    }
-    const std::string title =
-        fmt::format("{} (3d, {}): {:.0f} s, {} collisions, min clearance {:.2f} m{}", world.name,
-                    Laws3DName(laws), last.t_s, r.collisions, r.min_clearance_m,
-                    interrupted ? " (interrupted)" : "");
-    const cv::Mat top = DrawMap(walls, textureless, path,
-                                fmt::format("top view, cut at z = {:.2f} m", start.p_W.z()));
-    const cv::Mat side = DrawSideView(s_m, z_m, g_m, col_s, col_z, title);
-    WriteFileAtomic(out.Path("map.png"), EncodePng(SideBySide(top, side)));
+/// map.png: the top view (the scene cut at the start height: walls, contours of a
+/// terrain) beside the side view.
+void WriteMap3D(const OutputDir& out, const worlds::World& world, const render::Scene& scene,
+                const control::Vehicle3DState& start, Laws3D laws, const ClosedLoop3D& loop,
+                Flight3D& fl) {
+  fl.path.start_W = start.p_W.head<2>();
+  fl.path.start_yaw_rad = start.yaw_rad;
+  fl.path.end_W = fl.last.state.p_W.head<2>();
+  fl.path.end_yaw_rad = fl.last.state.yaw_rad;
+  const TopView top_view = SliceTopView(scene, start.p_W.z());
+  const std::string title =
+      fmt::format("{} (3d, {}): {:.0f} s, {} collisions, min clearance {:.2f} m{}", world.name,
+                  Laws3DName(laws), fl.last.t_s, loop.collisions(), loop.min_clearance_m(),
+                  fl.interrupted ? " (interrupted)" : "");
+  const cv::Mat top = DrawMap(top_view.walls, top_view.textureless, fl.path,
+                              fmt::format("top view, cut at z = {:.2f} m", start.p_W.z()));
+  const cv::Mat side = DrawSideView(fl.s_m, fl.z_m, fl.g_m, fl.col_s, fl.col_z, title);
+  WriteFileAtomic(out.Path("map.png"), EncodePng(SideBySide(top, side)));
+}
+
+}  // namespace
+
+nlohmann::ordered_json RunSim3D(const worlds::World& world, const Sim3DConfig& c,
+                                const SimRunOptions& options) {
+  ValidateSim3DConfig(c);
+  if (options.log_every < 1) {
+    throw std::invalid_argument(fmt::format("--log-every: must be >= 1, got {}", options.log_every));
   }
-  WriteFileAtomic(out.Path("summary.json"), j.dump(2) + "\n");
+  if (options.write_video) {
+    throw std::invalid_argument("--video: not available with --controller 3d");
+  }
+  const auto wall_start = std::chrono::steady_clock::now();
+  const Laws3D laws = ResolveLaws3D(c.laws, world);
+  const render::Scene scene(world.meshes, world.materials);
+  const control::Vehicle3DState start = Start3D(world, scene, c);
+  const ClosedLoop3DOptions o = LoopOptions3D(c, laws);
+  const std::unique_ptr<SphereFlowSensor3D> sensor = MakeSphereSensor(scene, c, o);
+  ClosedLoop3D loop(scene, *sensor, start, o);  // validates o
+
+  OutputDir out(options.out_dir);  // Inputs are valid: now the (staging) folder may appear.
+  RunWriter writer(out, Trajectory3DHeader());
+  Flight3D fl = Fly3D(loop, start, c, laws, options, writer);
+  writer.CloseTrajectory();
+  const nlohmann::ordered_json j =
+      Summary3D(world, c, laws, start, loop, fl, SecondsSince(wall_start), options);
+  if (options.write_map) WriteMap3D(out, world, scene, start, laws, loop, fl);
+  writer.WriteSummary(j);
   out.Commit();
   return j;
 }

@@ -26,20 +26,9 @@ struct SimRunOptions {
   std::function<bool()> should_stop;
 };
 
-/// The nearest wall seen from a point: its direction and the heading's angle to it.
-struct WallGeometry {
-  bool valid = false;              ///< false: no surface in range, or no horizontal gradient.
-  Eigen::Vector2d away_W{0, 0};    ///< Unit gradient of the clearance field (away from the wall).
-  double heading_error_rad = 0.0;  ///< asin(heading . away_W), in [-pi/2, pi/2].
-  /// The heading relative to that wall in the paper's left-wall convention
-  /// (EQUATIONS.md (4)): pi/2 minus the wall's body bearing, in [0, 2 pi).
-  /// 0: parallel with the wall on the left; pi: parallel with it on the right.
-  double theta_rad = 0.0;
-};
-
-/// From the scene's distance field at height_m (central differences at 1 mm).
-WallGeometry NearestWall(const render::Scene& scene, const Eigen::Vector2d& p_W, double height_m,
-                         double yaw_rad, double clearance_m);
+/// The nearest-wall query of render/scene.h (the truth columns of trajectory.csv).
+using render::NearestWall;
+using render::WallGeometry;
 
 /// The configuration as JSON (SI units, the names of the options).
 nlohmann::ordered_json SimConfigJson(const SimConfig& config);

@@ -63,7 +63,7 @@ class IdealSphereFlowSensor3D final : public SphereFlowSensor3D {
   render::IdealSphereMeasurement m_B_, m_P_;
 };
 
-void ValidateOptions(const ClosedLoop3DOptions& o) {
+const ClosedLoop3DOptions& Validated(const ClosedLoop3DOptions& o) {
   if (!(o.dt_s > 0) || !std::isfinite(o.dt_s)) {
     throw std::invalid_argument(fmt::format("3D loop: dt must be > 0 s, got {}", o.dt_s));
   }
@@ -78,6 +78,7 @@ void ValidateOptions(const ClosedLoop3DOptions& o) {
     throw std::invalid_argument(
         fmt::format("3D loop: collision radius must be > 0 m, got {}", o.collision_radius_m));
   }
+  return o;
 }
 
 }  // namespace
@@ -93,89 +94,121 @@ std::unique_ptr<SphereFlowSensor3D> MakeIdealSphereFlowSensor3D(const render::Sc
   return std::make_unique<IdealSphereFlowSensor3D>(scene, options);
 }
 
-ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
-                                   const ClosedLoop3DOptions& o,
-                                   const ClosedLoop3DObserver& observer) {
-  ValidateOptions(o);
-  const auto sensor = MakeIdealSphereFlowSensor3D(scene, o);
-  return RunClosedLoop3D(scene, *sensor, start, o, observer);
-}
+ClosedLoop3D::ClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
+                           const ClosedLoop3DOptions& options)
+    : ClosedLoop3D(scene, nullptr, start, options) {}
 
-ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D& sensor,
-                                   const control::Vehicle3DState& start,
-                                   const ClosedLoop3DOptions& o,
-                                   const ClosedLoop3DObserver& observer) {
-  ValidateOptions(o);
-  const control::SphereGrid grid(o.n_azimuth, o.n_elevation);
-  const control::Vehicle3D vehicle(o.speed_m_per_s);
-  const control::WallFollower3D wall(grid, o.wall);
-  const control::TerrainFollower terrain(grid, o.terrain);
-  std::mt19937_64 rng(o.seed);
-  const Eigen::Vector3d down_W(0, 0, -1);
-  const StageTimes times_before = sensor.stage_times();
-  double control_ms = 0.0;
+ClosedLoop3D::ClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D& sensor,
+                           const control::Vehicle3DState& start, const ClosedLoop3DOptions& options)
+    : ClosedLoop3D(scene, &sensor, start, options) {}
 
-  ClosedLoop3DResult r;
-  control::Vehicle3DState s = start;
-  Eigen::Matrix3d R_WB_prev = control::Vehicle3D::Orientation_WB(s);
-  const auto steps = static_cast<long>(std::llround(o.duration_s / o.dt_s));
-  if (o.record_samples) r.samples.reserve(static_cast<std::size_t>(steps) + 1);
-  double sum = 0.0;
-  std::size_t n_samples = 0;
-  r.min_clearance_m = std::numeric_limits<double>::infinity();
+ClosedLoop3D::ClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D* sensor,
+                           const control::Vehicle3DState& start, const ClosedLoop3DOptions& options)
+    : scene_(&scene),
+      options_(Validated(options)),
+      owned_sensor_(sensor ? nullptr : MakeIdealSphereFlowSensor3D(scene, options_)),
+      sensor_(sensor ? sensor : owned_sensor_.get()),
+      grid_(options_.n_azimuth, options_.n_elevation),
+      vehicle_(options_.speed_m_per_s),
+      wall_(grid_, options_.wall),
+      terrain_(grid_, options_.terrain),
+      rng_(options_.seed),
+      times_before_(sensor_->stage_times()),
+      state_(start),
+      R_WB_prev_(control::Vehicle3D::Orientation_WB(start)),
+      steps_(static_cast<long>(std::llround(options_.duration_s / options_.dt_s))),
+      min_clearance_m_(std::numeric_limits<double>::infinity()) {}
+
+ClosedLoop3D::ClosedLoop3D(ClosedLoop3D&&) noexcept = default;
+ClosedLoop3D::~ClosedLoop3D() = default;
+
+ClosedLoop3DSample ClosedLoop3D::Step() {
+  const ClosedLoop3DOptions& o = options_;
+  const long k = k_++;
   SphereSensorInput3D in;
   in.v_WB_B = Eigen::Vector3d(o.speed_m_per_s, 0, 0);
   in.dt_s = o.dt_s;
   in.want_B = o.steer_yaw;
   in.want_P = o.steer_pitch;
-  for (long k = 0; k <= steps; ++k) {
-    in.R_WB = control::Vehicle3D::Orientation_WB(s);
-    in.p_WB = s.p_W;
-    in.w_WB_B = k == 0 ? Eigen::Vector3d::Zero() : BodyRateBetween(R_WB_prev, in.R_WB, o.dt_s);
-    R_WB_prev = in.R_WB;
-    ClosedLoop3DSample f;
-    f.t_s = static_cast<double>(k) * o.dt_s;
-    f.state = s;
-    f.clearance_m = scene.Clearance(s.p_W);
-    const auto hit = scene.Intersect(s.p_W, down_W);
-    f.altitude_m = hit ? hit->range_m : std::numeric_limits<double>::infinity();
-    if (o.steer_yaw || o.steer_pitch) sensor.Measure(in, rng);
-    const auto t_control = std::chrono::steady_clock::now();
-    control::Vehicle3DInput u;
-    if (o.steer_yaw) {
-      f.wall = wall.Update(sensor.flow_B());
-      f.valid_fraction_B = ValidFraction(sensor.flow_B());
-      u.yaw_rate_rad_per_s = f.wall.rate_rad_per_s;
-    }
-    if (o.steer_pitch) {
-      f.terrain = terrain.Update(sensor.flow_P()).plane;
-      f.valid_fraction_P = ValidFraction(sensor.flow_P());
-      const double m = o.max_abs_pitch_rad;
-      u.pitch_rate_rad_per_s = std::clamp(-f.terrain.rate_rad_per_s, (-m - s.pitch_rad) / o.dt_s,
-                                          (m - s.pitch_rad) / o.dt_s);
-    }
-    f.input = u;
-    control_ms += MsSince(t_control);
-    if (!o.record_samples) r.samples.clear();
-    r.samples.push_back(f);
-    sum += f.clearance_m;
-    ++n_samples;
-    r.min_clearance_m = std::min(r.min_clearance_m, f.clearance_m);
-    if (f.clearance_m <= o.collision_radius_m) {
-      ++r.collisions;
-      if (o.stop_on_collision) break;
-    }
-    if (observer && !observer(r.samples.back(), k)) break;
-    if (k < steps) s = vehicle.Step(s, u, o.dt_s);
+  in.R_WB = control::Vehicle3D::Orientation_WB(state_);
+  in.p_WB = state_.p_W;
+  in.w_WB_B = k == 0 ? Eigen::Vector3d::Zero() : BodyRateBetween(R_WB_prev_, in.R_WB, o.dt_s);
+  R_WB_prev_ = in.R_WB;
+  ClosedLoop3DSample f;
+  f.t_s = static_cast<double>(k) * o.dt_s;
+  f.state = state_;
+  f.clearance_m = scene_->Clearance(state_.p_W);
+  const auto hit = scene_->Intersect(state_.p_W, Eigen::Vector3d(0, 0, -1));
+  f.altitude_m = hit ? hit->range_m : std::numeric_limits<double>::infinity();
+  if (o.steer_yaw || o.steer_pitch) sensor_->Measure(in, rng_);
+  const auto t_control = std::chrono::steady_clock::now();
+  control::Vehicle3DInput u;
+  if (o.steer_yaw) {
+    f.wall = wall_.Update(sensor_->flow_B());
+    f.valid_fraction_B = ValidFraction(sensor_->flow_B());
+    u.yaw_rate_rad_per_s = f.wall.rate_rad_per_s;
   }
-  r.mean_clearance_m = sum / static_cast<double>(n_samples);
-  const StageTimes& t = sensor.stage_times();
-  r.stage_times.render_ms = t.render_ms - times_before.render_ms;
-  r.stage_times.flow_ms = t.flow_ms - times_before.flow_ms;
-  r.stage_times.resample_ms = t.resample_ms - times_before.resample_ms;
-  r.stage_times.ideal_ms = t.ideal_ms - times_before.ideal_ms;
-  r.stage_times.control_ms = control_ms;
+  if (o.steer_pitch) {
+    f.terrain = terrain_.Update(sensor_->flow_P()).plane;
+    f.valid_fraction_P = ValidFraction(sensor_->flow_P());
+    const double m = o.max_abs_pitch_rad;
+    u.pitch_rate_rad_per_s = std::clamp(-f.terrain.rate_rad_per_s, (-m - state_.pitch_rad) / o.dt_s,
+                                        (m - state_.pitch_rad) / o.dt_s);
+  }
+  f.input = u;
+  control_ms_ += MsSince(t_control);
+  sum_clearance_m_ += f.clearance_m;
+  min_clearance_m_ = std::min(min_clearance_m_, f.clearance_m);
+  if (f.clearance_m <= o.collision_radius_m) {
+    ++collisions_;
+    if (o.stop_on_collision) done_ = true;
+  }
+  if (k == steps_) done_ = true;
+  if (!done_) state_ = vehicle_.Step(state_, u, o.dt_s);
+  return f;
+}
+
+double ClosedLoop3D::mean_clearance_m() const {
+  return sum_clearance_m_ / static_cast<double>(k_);
+}
+
+StageTimes ClosedLoop3D::stage_times() const {
+  const StageTimes& t = sensor_->stage_times();
+  StageTimes d;
+  d.render_ms = t.render_ms - times_before_.render_ms;
+  d.flow_ms = t.flow_ms - times_before_.flow_ms;
+  d.resample_ms = t.resample_ms - times_before_.resample_ms;
+  d.ideal_ms = t.ideal_ms - times_before_.ideal_ms;
+  d.control_ms = control_ms_;
+  return d;
+}
+
+namespace {
+
+ClosedLoop3DResult RunToEnd(ClosedLoop3D& loop) {
+  ClosedLoop3DResult r;
+  r.samples.reserve(static_cast<std::size_t>(loop.steps_total()) + 1);
+  while (!loop.done()) r.samples.push_back(loop.Step());
+  r.collisions = loop.collisions();
+  r.min_clearance_m = loop.min_clearance_m();
+  r.mean_clearance_m = loop.mean_clearance_m();
+  r.stage_times = loop.stage_times();
   return r;
+}
+
+}  // namespace
+
+ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
+                                   const ClosedLoop3DOptions& options) {
+  ClosedLoop3D loop(scene, start, options);
+  return RunToEnd(loop);
+}
+
+ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D& sensor,
+                                   const control::Vehicle3DState& start,
+                                   const ClosedLoop3DOptions& options) {
+  ClosedLoop3D loop(scene, sensor, start, options);
+  return RunToEnd(loop);
 }
 
 }  // namespace wallflow::loop

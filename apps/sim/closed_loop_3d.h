@@ -10,7 +10,6 @@
 
 #include <Eigen/Core>
 #include <cstddef>
-#include <functional>
 #include <memory>
 #include <random>
 #include <vector>
@@ -47,15 +46,7 @@ struct ClosedLoop3DOptions {
   unsigned long long seed = 1;
   double collision_radius_m = 0.05;    ///< clearance at or below this is a collision, > 0
   bool stop_on_collision = true;
-  /// false: ClosedLoop3DResult::samples keeps only the latest sample (long runs that
-  /// stream every sample through the observer instead of holding them all).
-  bool record_samples = true;
 };
-
-struct ClosedLoop3DSample;
-/// Called with every sample as it is recorded (k = step index, 0 at t = 0); returning
-/// false ends the run after that sample (the `sim` command's Ctrl-C and progress bar).
-using ClosedLoop3DObserver = std::function<bool(const ClosedLoop3DSample&, long k)>;
 
 struct ClosedLoop3DSample {
   double t_s = 0;
@@ -68,6 +59,70 @@ struct ClosedLoop3DSample {
   double valid_fraction_B = 0, valid_fraction_P = 0;
 };
 
+/// The ideal sphere sensor in B and P for these options (grid, noise): one cast of
+/// both grids' rays per step when both are wanted. Holds a reference to the scene.
+std::unique_ptr<SphereFlowSensor3D> MakeIdealSphereFlowSensor3D(const render::Scene& scene,
+                                                                const ClosedLoop3DOptions& options);
+
+/// The 3D loop, as a library, in the shape of the 2D one (ClosedLoop2D): valid once
+/// constructed, advanced by Step(). Sample k is taken at t = k dt: the clearance and
+/// altitude at the pose, the sensor's measurement of the motion into it (body rate
+/// from the previous pose), the commands; then the vehicle moves on, the commands
+/// held over the step. The run is done after sample round(duration / dt), or at the
+/// first collision with stop_on_collision. Deterministic: the noise is drawn from
+/// std::mt19937_64(seed). Holds references to the scene and the sensor; move-only.
+class ClosedLoop3D {
+ public:
+  /// On the ideal sphere sensor (MakeIdealSphereFlowSensor3D), owned by the loop.
+  /// Throws std::invalid_argument on bad options (naming the option).
+  ClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
+               const ClosedLoop3DOptions& options);
+  /// On any sensor (its grid must be options.n_azimuth x n_elevation; options' noise
+  /// fields are the ideal sensor's and are not used here). stage_times() counts the
+  /// sensor's stages from here on.
+  ClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D& sensor,
+               const control::Vehicle3DState& start, const ClosedLoop3DOptions& options);
+  ClosedLoop3D(ClosedLoop3D&&) noexcept;
+  ~ClosedLoop3D();
+
+  /// Takes the next sample and advances the vehicle. Precondition: !done().
+  ClosedLoop3DSample Step();
+
+  bool done() const { return done_; }
+  const ClosedLoop3DOptions& options() const { return options_; }
+  long steps_total() const { return steps_; }  ///< round(duration / dt): samples - 1.
+  long samples_done() const { return k_; }
+  std::size_t collisions() const { return collisions_; }  ///< Samples in collision.
+  /// Over the samples so far (+inf and NaN before the first).
+  double min_clearance_m() const { return min_clearance_m_; }
+  double mean_clearance_m() const;
+  /// The sensor's stages and the control stage since construction (ms).
+  StageTimes stage_times() const;
+
+ private:
+  /// sensor null: the ideal one, owned.
+  ClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D* sensor,
+               const control::Vehicle3DState& start, const ClosedLoop3DOptions& options);
+
+  const render::Scene* scene_;
+  ClosedLoop3DOptions options_;  // validated first: the members below rely on it
+  std::unique_ptr<SphereFlowSensor3D> owned_sensor_;
+  SphereFlowSensor3D* sensor_;
+  control::SphereGrid grid_;
+  control::Vehicle3D vehicle_;
+  control::WallFollower3D wall_;
+  control::TerrainFollower terrain_;
+  std::mt19937_64 rng_;
+  StageTimes times_before_;
+  double control_ms_ = 0.0;
+  control::Vehicle3DState state_;
+  Eigen::Matrix3d R_WB_prev_;
+  long steps_ = 0, k_ = 0;
+  bool done_ = false;
+  std::size_t collisions_ = 0;
+  double min_clearance_m_ = 0.0, sum_clearance_m_ = 0.0;
+};
+
 struct ClosedLoop3DResult {
   std::vector<ClosedLoop3DSample> samples;  ///< one per step, t = 0 included
   std::size_t collisions = 0;               ///< steps that ended in collision
@@ -75,25 +130,13 @@ struct ClosedLoop3DResult {
   StageTimes stage_times;  ///< the sensor's stages and the control stage (ms)
 };
 
-/// The ideal sphere sensor in B and P for these options (grid, noise): one cast of
-/// both grids' rays per step when both are wanted. Holds a reference to the scene.
-std::unique_ptr<SphereFlowSensor3D> MakeIdealSphereFlowSensor3D(const render::Scene& scene,
-                                                                const ClosedLoop3DOptions& options);
-
-/// Flies from `start` for options.duration_s (commands held over each step) on the
-/// ideal sphere sensor (MakeIdealSphereFlowSensor3D). The noise is drawn from
-/// std::mt19937_64(seed): a run is a function of its inputs. Throws
-/// std::invalid_argument on bad options (naming the option).
+/// Runs a ClosedLoop3D on the ideal sphere sensor until done, keeping every sample.
 ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, const control::Vehicle3DState& start,
-                                   const ClosedLoop3DOptions& options,
-                                   const ClosedLoop3DObserver& observer = {});
+                                   const ClosedLoop3DOptions& options);
 
-/// The same loop on any sensor (its grid must be options.n_azimuth x n_elevation;
-/// options' noise fields are the ideal sensor's and are not used here). The
-/// sensor's stage times accumulate over the run.
+/// The same on any sensor (the second ClosedLoop3D constructor).
 ClosedLoop3DResult RunClosedLoop3D(const render::Scene& scene, SphereFlowSensor3D& sensor,
                                    const control::Vehicle3DState& start,
-                                   const ClosedLoop3DOptions& options,
-                                   const ClosedLoop3DObserver& observer = {});
+                                   const ClosedLoop3DOptions& options);
 
 }  // namespace wallflow::loop

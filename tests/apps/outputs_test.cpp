@@ -1,5 +1,7 @@
-// Outputs appear whole or not at all.
+// Outputs appear whole or not at all: the output folder, atomic files, and the
+// trajectory and summary every closed-loop run writes (apps/io/run_writer.h).
 #include "apps/io/outputs.h"
+#include "apps/io/run_writer.h"
 
 #include <gtest/gtest.h>
 
@@ -7,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 #include <unistd.h>
+
+#include <fmt/format.h>
 
 namespace wallflow::loop {
 namespace {
@@ -63,6 +67,61 @@ TEST(OutputDir, OutIsAFileIsAnError) {
   std::ofstream(root / "file") << "x";
   EXPECT_THROW(OutputDir(root / "file"), std::runtime_error);
   fs::remove_all(root);
+}
+
+// 10,000 rows of about 30 bytes are several times the 64 KiB buffer, so the file
+// is written in pieces; what ends up in trajectory.csv must be the header and
+// every row in order, byte for byte (the reference: the same strings concatenated).
+TEST(RunWriter, TrajectoryIsHeaderThenEveryRowInOrder) {
+  const fs::path root = TempRoot();
+  const fs::path final_dir = root / "run";
+  std::string expected = "t,x,y\n";
+  {
+    OutputDir out(final_dir);
+    RunWriter writer(out, "t,x,y\n");
+    for (int k = 0; k < 10000; ++k) {
+      const std::string row = fmt::format("{:.4f},{:.9g},{:.9g}\n", 0.05 * k, 1.0 / (k + 1), -3.5 * k);
+      expected += row;
+      writer.AddRow(row);
+    }
+    // Streaming: only the hidden partial file exists until the trajectory is closed.
+    EXPECT_FALSE(fs::exists(out.Path("trajectory.csv")));
+    EXPECT_TRUE(fs::exists(out.Path(".trajectory.csv.partial")));
+    writer.CloseTrajectory();
+    EXPECT_FALSE(fs::exists(out.Path(".trajectory.csv.partial")));
+    nlohmann::ordered_json j;
+    j["steps"] = 10000;
+    writer.WriteSummary(j);
+    out.Commit();
+  }
+  ASSERT_GT(expected.size(), std::size_t{4} << 16);
+  EXPECT_EQ(Slurp(final_dir / "trajectory.csv"), expected);
+  EXPECT_EQ(Slurp(final_dir / "summary.json"), "{\n  \"steps\": 10000\n}\n");
+  fs::remove_all(root);
+}
+
+TEST(RunWriter, AbandonedRunLeavesNoFolder) {
+  const fs::path root = TempRoot();
+  {
+    OutputDir out(root / "run");
+    RunWriter writer(out, "t\n");
+    writer.AddRow("0\n");
+  }  // neither closed nor committed: as when a run throws
+  EXPECT_TRUE(fs::is_empty(root));
+  fs::remove_all(root);
+}
+
+TEST(RunWriter, SharedSummaryKeysInOrder) {
+  nlohmann::ordered_json j;
+  j["collisions"] = 0;
+  AddRunKeys(j, "gaps", "rendered", 7, 1.5, true);
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : j.items()) keys.push_back(key);
+  EXPECT_EQ(keys, (std::vector<std::string>{"collisions", "world", "sensor", "seed", "wall_time_s",
+                                            "interrupted"}));
+  EXPECT_EQ(j["world"], "gaps");
+  EXPECT_EQ(j["seed"], 7);
+  EXPECT_EQ(j["interrupted"], true);
 }
 
 }  // namespace
