@@ -4,6 +4,7 @@
 // worlds at three resolutions, with and without a yaw rate.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -47,6 +48,18 @@ Eigen::Matrix3d LookLeft() {
   R_BC.col(1) = Eigen::Vector3d(-1, 0, 0);
   R_BC.col(2) = Eigen::Vector3d(0, 0, 1);
   return R_BC;
+}
+
+/// A test name from a case: world, camera spec, band and direction, e.g.
+/// corridor_cylinder_360x48_60_band20deg_5rows (characters other than letters and
+/// digits become '_', as GoogleTest names allow no others).
+std::string CaseName(const Case& c) {
+  std::string n = std::string(c.world) + "_" + c.camera;
+  if (c.band_rows > 1) n += "_band" + std::to_string(static_cast<int>(c.band_half_height_deg)) + "deg_" +
+                            std::to_string(c.band_rows) + "rows";
+  if (c.look_left) n += "_left";
+  for (char& ch : n) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+  return n;
 }
 
 class VisionAccuracy : public ::testing::TestWithParam<Case> {};
@@ -130,7 +143,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"corridor", "cylinder:360x48:60", kFast, 20.0, 5},
                       Case{"corner_room", "cylinder:360x48:60", kFast, 20.0, 5},
                       Case{"corridor", "fisheye:400x400:200:equidistant", kFast, 0.0, 1, true},
-                      Case{"corridor", "fisheye:400x400:180:equisolid", {"dis-fast", "dis-medium"}, 0.0, 1, true}));
+                      Case{"corridor", "fisheye:400x400:180:equisolid", {"dis-fast", "dis-medium"}, 0.0, 1, true}),
+    [](const ::testing::TestParamInfo<Case>& info) { return CaseName(info.param); });
 
 }  // namespace
 }  // namespace wallflow::loop
