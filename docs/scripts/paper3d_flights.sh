@@ -65,11 +65,9 @@ run canyon-rendered-start3 --world canyon --sensor rendered --start -90,-1.5,0.7
 summary "$out"
 # The two time-series figures of Section 9b (full vs windowed bands).
 build=${1:-build}
-g++ -std=c++20 -O2 -I. -I/usr/include/eigen3 -isystem /usr/include/opencv4 \
-  docs/scripts/paper3d_flight_plots.cpp "$build/apps/libwallflow_loop.a" \
-  "$build/render/libwallflow_render.a" $(pkg-config --libs opencv4) -lfmt -ltbb -lembree3 \
-  -o "$build/paper3d_flight_plots"
-"$build/paper3d_flight_plots" "$out" docs/img
+cmake -S . -B "$build" -DWALLFLOW_DOC_SCRIPTS=ON >/dev/null
+cmake --build "$build" --target paper3d_flight_plots
+"$build/bin/paper3d_flight_plots" "$out" docs/img
 for n in canyon-ideal canyon-rendered canyon-rendered-noise canyon-rendered-wall-only terrain-ideal \
     terrain-rendered; do
   cp "$out/$n/map.png" "docs/img/paper3d-$n.png"
