@@ -1,10 +1,7 @@
 // Figures of docs/paper-3d.md Section 9b: nearer-wall distance and altitude over time in
 // the canyon on the rendered sensor, the paper's full bands against the windowed bands.
-// Build and run (after docs/scripts/paper3d_flights.sh BUILD OUT):
-//   g++ -std=c++20 -O2 -I. -I/usr/include/eigen3 -isystem /usr/include/opencv4 \
-//     docs/scripts/paper3d_flight_plots.cpp BUILD/apps/libwallflow_loop.a \
-//     BUILD/render/libwallflow_render.a $(pkg-config --libs opencv4) -lfmt -ltbb -lembree3 \
-//     -o BUILD/paper3d_flight_plots && BUILD/paper3d_flight_plots OUT docs/img
+// Built as the CMake target paper3d_flight_plots (-DWALLFLOW_DOC_SCRIPTS=ON) and run
+// by docs/scripts/paper3d_flights.sh: BUILD/bin/paper3d_flight_plots OUT docs/img.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
