@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -61,6 +62,9 @@ std::string CaseName(const Case& c) {
   for (char& ch : n) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
   return n;
 }
+
+/// How GoogleTest prints a case (in --gtest_list_tests and failure messages).
+void PrintTo(const Case& c, std::ostream* os) { *os << CaseName(c); }
 
 class VisionAccuracy : public ::testing::TestWithParam<Case> {};
 
@@ -144,7 +148,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"corner_room", "cylinder:360x48:60", kFast, 20.0, 5},
                       Case{"corridor", "fisheye:400x400:200:equidistant", kFast, 0.0, 1, true},
                       Case{"corridor", "fisheye:400x400:180:equisolid", {"dis-fast", "dis-medium"}, 0.0, 1, true}),
-    [](const ::testing::TestParamInfo<Case>& info) { return CaseName(info.param); });
+    [](const ::testing::TestParamInfo<Case>& p) { return CaseName(p.param); });
 
 }  // namespace
 }  // namespace wallflow::loop
