@@ -75,11 +75,7 @@ QCurve3DResult ComputeQCurve3D(const QCurve3DConfig& c) {
 }
 
 void WriteQCurve3DOutputs(const QCurve3DConfig& c, const QCurve3DResult& r, const OutputDir& out) {
-  std::string csv = "theta_rad,q\n";
-  for (std::size_t j = 0; j < r.theta_rad.size(); ++j) {
-    csv += fmt::format("{:.17g},{:.17g}\n", r.theta_rad[j], r.q[j]);
-  }
-  WriteFileAtomic(out.Path("qcurve.csv"), csv);
+  WriteFileAtomic(out.Path("qcurve.csv"), QCurveCsv(r.theta_rad, r.q));
   std::vector<CurveMark> marks;
   for (const auto& e : r.equilibria) marks.push_back({e.theta_rad, e.stable});
   const std::string title = fmt::format(

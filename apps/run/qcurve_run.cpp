@@ -111,12 +111,16 @@ QCurveResult ComputeQCurve(const QCurveConfig& c) {
   return r;
 }
 
-void WriteQCurveOutputs(const QCurveConfig& c, const QCurveResult& r, const OutputDir& out) {
+std::string QCurveCsv(const std::vector<double>& theta_rad, const std::vector<double>& q) {
   std::string csv = "theta_rad,q\n";
-  for (std::size_t j = 0; j < r.theta_rad.size(); ++j) {
-    csv += fmt::format("{:.17g},{:.17g}\n", r.theta_rad[j], r.q[j]);
+  for (std::size_t j = 0; j < theta_rad.size(); ++j) {
+    csv += fmt::format("{:.17g},{:.17g}\n", theta_rad[j], q[j]);
   }
-  WriteFileAtomic(out.Path("qcurve.csv"), csv);
+  return csv;
+}
+
+void WriteQCurveOutputs(const QCurveConfig& c, const QCurveResult& r, const OutputDir& out) {
+  WriteFileAtomic(out.Path("qcurve.csv"), QCurveCsv(r.theta_rad, r.q));
 
   std::vector<std::vector<double>> curves{r.q};
   std::vector<std::string> labels{c.mask_text.empty() ? "full flow" : "mask " + c.mask_text};

@@ -57,6 +57,9 @@ std::string EquilibriaText(const std::vector<control::Equilibrium>& equilibria,
                            const std::optional<control::Basin>& basin,
                            const std::string& basin_note);
 
+/// qcurve.csv: the header theta_rad,q, then one row per point at full precision.
+std::string QCurveCsv(const std::vector<double>& theta_rad, const std::vector<double>& q);
+
 /// Writes "equilibria" (theta_rad, slope, stable) and "basin" (lower_rad, upper_rad,
 /// or null with "basin_note") into a summary, for the 2D and 3D q curves alike.
 void AddEquilibriaJson(const std::vector<control::Equilibrium>& equilibria,

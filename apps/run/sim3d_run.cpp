@@ -348,14 +348,13 @@ nlohmann::ordered_json Summary3D(const worlds::World& world, const Sim3DConfig& 
   j["collision_policy"] = "stop: the run ends at the first step whose clearance is <= radius";
   j["log_every"] = options.log_every;
   const StageTimes st = loop.stage_times();
-  nlohmann::ordered_json t;
-  t["render_ms"] = st.render_ms;
-  t["flow_ms"] = st.flow_ms;
-  t["resample_ms"] = st.resample_ms;
-  t["control_ms"] = st.control_ms;
-  t["ideal_sensor_ms"] = st.ideal_ms;
-  t["note"] = "wall-clock ms summed over the run; the rest is clearance, altitude and logging";
-  j["stage_times"] = t;
+  j["stage_times"] = nlohmann::ordered_json{
+      {"render_ms", st.render_ms},
+      {"flow_ms", st.flow_ms},
+      {"resample_ms", st.resample_ms},
+      {"control_ms", st.control_ms},
+      {"ideal_sensor_ms", st.ideal_ms},
+      {"note", "wall-clock ms summed over the run; the rest is clearance, altitude and logging"}};
   j["config"] = Sim3DConfigJson(c);
   if (fl.n_alt == 0) j["min_altitude_m"] = nullptr;
   return j;

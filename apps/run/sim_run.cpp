@@ -307,14 +307,12 @@ nlohmann::ordered_json Summary2D(const worlds::World& world, const ClosedLoop2D&
   j["collision_events"] = fl.events;
   j["log_every"] = options.log_every;
   const StageTimes& st = loop.stage_times();
-  nlohmann::ordered_json t;
-  t["render_ms"] = st.render_ms;
-  t["flow_ms"] = st.flow_ms;
-  t["derotate_resample_ms"] = st.resample_ms;
-  t["ideal_sensor_ms"] = st.ideal_ms;
-  t["control_ms"] = st.control_ms;
-  t["metrics_logging_video_ms"] = fl.logging_ms;
-  j["stage_times"] = t;
+  j["stage_times"] = nlohmann::ordered_json{{"render_ms", st.render_ms},
+                                            {"flow_ms", st.flow_ms},
+                                            {"derotate_resample_ms", st.resample_ms},
+                                            {"ideal_sensor_ms", st.ideal_ms},
+                                            {"control_ms", st.control_ms},
+                                            {"metrics_logging_video_ms", fl.logging_ms}};
   return j;
 }
 
