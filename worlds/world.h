@@ -41,9 +41,10 @@ struct LoadOptions {
   std::function<bool()> interrupted = nullptr;
 };
 
-/// --world NAME|FILE: a built-in name, a mesh file assimp reads, or a YAML scene
-/// (.yaml/.yml). Throws std::runtime_error with a one-line message naming the file,
-/// also when the world breaks a limit of worlds/limits.h.
+/// --world NAME|FILE: a built-in name, gen:FAMILY:SEED (worlds/gen_worlds.h), a
+/// mesh file assimp reads, or a YAML scene (.yaml/.yml). Throws
+/// std::runtime_error with a one-line message naming the file, also when the
+/// world breaks a limit of worlds/limits.h.
 World LoadWorld(const std::string& name_or_path, const LoadOptions& options = {});
 
 }  // namespace wallflow::worlds
