@@ -1,6 +1,7 @@
 # The closed-loop library (world + vehicle + sensor + controller + run outputs),
 # driven by tests directly, and the thin `wallflow` command line over it.
-file(GLOB loop_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/loop/*.cpp)
+file(GLOB loop_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/loop/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
 # FFmpeg's own libraries for `wallflow video` (apps/loop/video_reader.h says why
 # not cv::VideoCapture); Debian's libopencv-dev already depends on them.
 find_package(PkgConfig REQUIRED)

@@ -15,5 +15,6 @@ void AddFlowCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddVideoCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
+void AddTelemetryCommand(CLI::App& app);
 
 }  // namespace wallflow::apps

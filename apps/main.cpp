@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   wallflow::apps::AddRenderCommand(app);
   wallflow::apps::AddVideoCommand(app);
   wallflow::apps::AddBenchCommand(app);
+  wallflow::apps::AddTelemetryCommand(app);
 
   try {
     std::vector<std::string> args(argv + 1, argv + argc);

@@ -1,0 +1,98 @@
+#pragma once
+/// \file
+/// GoPro telemetry of a video file: the GPMF payloads of its 'gpmd' track
+/// (apps/io/mp4_boxes.h finds and times them, apps/io/gpmf.h parses them),
+/// gathered into streams GYRO, ACCL, CORI, IORI and GRAV with their sticky
+/// properties (STNM, SIUN/UNIT, SCAL, ORIN, TSMP, STMP) and the device name
+/// (DVNM).
+///
+/// Time: seconds from the start of the track's first payload, media time.
+/// Payload j starts at its stts decode time s_j and lasts its stts duration
+/// d_j; its n samples are spread evenly over it, sample i at s_j + i d_j / n.
+/// The last payload's duration is whatever its stts entry says (GoPro writes
+/// the nominal 1.001 s, a remuxer may write the time to the track's end).
+///
+/// Frames: the GoPro camera frame G (the gpmf-parser README's "IMU
+/// Orientation" figure: X to the camera's left, Y out of its back, Z up;
+/// right-handed) relates to the camera frame C (FLU, vision/camera_model.h)
+/// by x_G = y_C, y_G = -x_C, z_G = z_C. ORIN gives each stored column's G axis
+/// (upper case +, lower case -).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "apps/io/mp4_boxes.h"
+#include "vision/gyro_log.h"
+
+namespace wallflow::io {
+
+/// One stream over the whole track.
+struct TelemetryStream {
+  std::string key;     ///< "GYRO", "ACCL", "CORI", "IORI" or "GRAV".
+  std::string device;  ///< DVNM of the device (DEVC) holding it.
+  std::string name;    ///< STNM.
+  std::string units;   ///< SIUN, or UNIT without one.
+  std::string orin;    ///< ORIN, empty if absent.
+  std::vector<double> scale;  ///< SCAL of the last payload (divisors; empty: 1).
+  std::size_t elements = 0;   ///< Values per sample (3; 4 for quaternions w,x,y,z).
+  std::vector<double> t_s;    ///< Sample times (s, see the file comment).
+  std::vector<double> values; ///< t_s.size() x elements, sample-major, divided by SCAL.
+  std::size_t payloads = 0;   ///< Payloads it appears in.
+  std::uint64_t tsmp_last = 0;        ///< TSMP of its last payload (samples since recording start).
+  std::optional<double> stmp_first_s; ///< STMP of its first payload (s since recording start).
+  /// Samples per second over the payloads before the last (whose duration is
+  /// uncertain); over the one payload if there is only one.
+  double rate_hz = 0.0;
+
+  std::size_t size() const { return t_s.size(); }
+  double value(std::size_t sample, std::size_t element) const { return values[sample * elements + element]; }
+};
+
+struct Telemetry {
+  std::string source;  ///< The file.
+  std::string device;  ///< DVNM of the first device.
+  std::size_t payloads = 0;
+  std::uint32_t timescale = 0;    ///< The gpmd track's.
+  double duration_s = 0.0;        ///< Sum of the payloads' durations.
+  /// Movie time (s) at which the first payload starts, from the track's edit
+  /// list (0 without one): telemetry time = movie time - presentation_start_s.
+  double presentation_start_s = 0.0;
+  std::vector<TelemetryStream> streams;
+
+  /// The stream with this key, or nullptr.
+  const TelemetryStream* Find(const std::string& key) const;
+};
+
+/// No 'gpmd' track (or one without payloads): the message says to pass --gyro FILE.
+class NoTelemetryError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Reads the telemetry. Throws Mp4Error or GpmfError (one line naming the file,
+/// the byte offset and the box or key) on a corrupt or truncated file,
+/// NoTelemetryError if the file has no GPMF track.
+Telemetry ReadTelemetry(const ByteSource& source);
+Telemetry ReadTelemetry(const std::string& path);
+
+/// The stored-column-to-C axis map of a three-axis stream in
+/// vision::GyroAxisMap::Parse form ("y,-z,-x"), from ORIN, or else from an
+/// STNM ending in "(z,x,y)"-style axis letters; nullopt if neither says.
+std::optional<std::string> CameraAxesOf(const TelemetryStream& s);
+
+/// The GYRO stream as a gyro log in its stored axes (t_s as above, rad/s).
+/// Throws std::runtime_error naming the file if it has no GYRO stream, its
+/// units are not rad/s, or it has fewer than two samples.
+vision::GyroLog GyroLogOf(const Telemetry& t);
+
+/// CSV of a stream: header then one row per sample, t_s with 6 decimals and
+/// each value with 6 decimals (the layout of the gpmf-parser reference CSVs).
+std::string StreamCsv(const TelemetryStream& s, const std::string& header);
+
+/// telemetry.json: device, payloads, track timing, and per stream its key,
+/// device, name, units, ORIN, SCAL, camera axes, sample count and rate.
+std::string TelemetryJson(const Telemetry& t);
+
+}  // namespace wallflow::io
