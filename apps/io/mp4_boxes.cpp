@@ -91,7 +91,8 @@ class Fields {
   /// Checks that count entries of entry_bytes each follow.
   void NeedEntries(std::uint64_t count, std::size_t entry_bytes, const char* what) {
     if (count > remaining() / entry_bytes) {
-      Error(fmt::format("{} entries of {} bytes announced, {} bytes left", count, what, remaining()));
+      Error(fmt::format("{} {} entries ({} bytes each) announced, {} bytes left", count, what, entry_bytes,
+                        remaining()));
     }
   }
   [[noreturn]] void Error(const std::string& what) const {
@@ -284,7 +285,9 @@ std::vector<Mp4Sample> ReadSampleTable(const Box& stbl, const std::string& file,
 std::string ReadSampleFormat(const Box& stsd, const std::string& file) {
   Fields f(stsd, file);
   f.Version();
-  if (f.U32() == 0) return "";
+  // ffmpeg writes an stsd announcing one entry but holding none for tracks it
+  // cannot describe (GoPro's 'fdsc'): the format is then unknown, not an error.
+  if (f.U32() == 0 || f.remaining() < 8) return "";
   f.Skip(4);  // the first entry's size
   return f.Code();
 }
@@ -329,7 +332,8 @@ Mp4Track ReadTrack(const Box& trak, const std::string& file, std::uint64_t file_
     track.track_id = f.U32();
   }
   if (const Box* edts = Find(kids, "edts")) {
-    if (const Box* elst = Find(Children(*edts, file), "elst")) track.edits = ReadEditList(*elst, file);
+    const std::vector<Box> edts_kids = Children(*edts, file);
+    if (const Box* elst = Find(edts_kids, "elst")) track.edits = ReadEditList(*elst, file);
   }
   const Box& mdia = Need(kids, trak, "mdia", file);
   const std::vector<Box> mdia_kids = Children(mdia, file);

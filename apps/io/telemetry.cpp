@@ -35,7 +35,7 @@ struct Gathering {
 struct StreamProps {
   std::string name, siun, unit, orin, type;
   std::vector<double> scale;
-  std::optional<std::uint64_t> tsmp;
+  std::optional<double> tsmp;
   std::optional<double> stmp_s;
 };
 
@@ -58,6 +58,12 @@ std::string Text(const GpmfEntry& e) {
 std::vector<double> Numbers(const GpmfEntry& e, const std::string& file) {
   std::size_t per = 0;
   return GpmfNumbers(e, file, &per);
+}
+
+/// The first number of an entry (0 if it holds none).
+double FirstNumber(const GpmfEntry& e, const std::string& file) {
+  const std::vector<double> v = Numbers(e, file);
+  return v.empty() ? 0.0 : v[0];
 }
 
 void AddSamples(const GpmfEntry& e, const StreamProps& p, const std::string& device, std::size_t payload,
@@ -93,7 +99,7 @@ void AddSamples(const GpmfEntry& e, const StreamProps& p, const std::string& dev
   s.units = p.siun.empty() ? p.unit : p.siun;
   s.orin = p.orin;
   s.scale = p.scale;
-  if (p.tsmp) s.tsmp_last = *p.tsmp;
+  if (p.tsmp && *p.tsmp >= 0 && *p.tsmp < 1.8e19) s.tsmp_last = static_cast<std::uint64_t>(*p.tsmp);
   if (g->chunks.empty() || g->chunks.back().payload != payload) {
     g->chunks.push_back({payload, 0});
     ++s.payloads;
@@ -112,8 +118,8 @@ void ReadStrm(const GpmfEntry& strm, const std::string& device, std::size_t payl
     else if (e.key == "ORIN" && e.type == 'c') p.orin = Text(e);
     else if (e.key == "TYPE" && e.type == 'c') p.type = Text(e);
     else if (e.key == "SCAL") p.scale = Numbers(e, file);
-    else if (e.key == "TSMP" && e.repeat >= 1) p.tsmp = static_cast<std::uint64_t>(Numbers(e, file).at(0));
-    else if (e.key == "STMP" && e.repeat >= 1) p.stmp_s = Numbers(e, file).at(0) * 1e-6;
+    else if (e.key == "TSMP") p.tsmp = FirstNumber(e, file);
+    else if (e.key == "STMP") p.stmp_s = FirstNumber(e, file) * 1e-6;
     else if (IsStreamKey(e.key) && e.type != 0) {
       auto it = std::find_if(out->begin(), out->end(), [&](const Gathering& g) { return g.stream.key == e.key; });
       if (it == out->end()) {
