@@ -11,6 +11,10 @@ wallflow_library(loop SOURCES ${loop_sources}
               nlohmann_json::nlohmann_json fmt::fmt yaml-cpp CLI11::CLI11
   PRIVATE_DEPS TBB::tbb PkgConfig::LIBAV)
 
+# `wallflow video --camera auto` finds the shipped calibrations here
+# (apps/loop/video_run.h: PickCamera; $WALLFLOW_DATA_DIR overrides).
+target_compile_definitions(wallflow_loop PRIVATE WALLFLOW_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
 file(GLOB cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_executable(wallflow main.cpp ${cmd_sources})
 target_link_libraries(wallflow PRIVATE wallflow::loop CLI11::CLI11 wallflow_warnings)

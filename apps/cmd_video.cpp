@@ -15,10 +15,10 @@ namespace wallflow::apps {
 namespace {
 
 struct VideoArgs {
-  std::string config, video, camera, gyro, gyro_axes = loop::kGoProHero5GyroAxes, time_offset = "auto",
+  std::string config, video, camera = "auto", gyro = "auto", gyro_axes, derotation = "auto", time_offset = "auto",
                                            offset_search = "1", flow = "dis-fast", bearings = "80",
                                            side = "auto", mu_ref, max_frames = "0", out;
-  bool no_overlay = false, no_progress = false;
+  bool no_overlay = false, no_progress = false, strict = false;
 };
 
 void Run(const VideoArgs& a) {
@@ -27,6 +27,15 @@ void Run(const VideoArgs& a) {
   c.camera = a.camera;
   c.gyro = a.gyro;
   c.gyro_axes = a.gyro_axes;
+  if (a.derotation == "gyro") {
+    c.derotation = loop::Derotation::kGyro;
+  } else if (a.derotation == "vision") {
+    c.derotation = loop::Derotation::kVision;
+  } else if (a.derotation == "auto") {
+    c.derotation = loop::Derotation::kAuto;
+  } else {
+    throw std::invalid_argument("--derotation: expected gyro, vision or auto (got '" + a.derotation + "')");
+  }
   if (a.time_offset != "auto") {
     c.time_offset_s = loop::ParseFinite(a.time_offset, "--time-offset");
   }
@@ -63,12 +72,17 @@ void Run(const VideoArgs& a) {
   loop::OutputDir out(out_dir);
   const loop::VideoResult r = loop::RunVideo(c, out);
   out.Commit();
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "wallflow: warning: %s\n", w.c_str());
   std::printf(
       "%s: %zu frame pairs, time offset %.4f s (%s, gyro explains %.1f %% of the flow), rotation %.3f -> "
       "%.3f rad/s RMS after derotation (x%.2f), %.1f pairs/s\n",
       out_dir.string().c_str(), r.steps.size(), r.offset.offset_s, r.offset.estimated ? "estimated" : "given",
       100 * r.offset.explained_fraction, r.rms_rotation_before_rad_per_s, r.rms_rotation_after_rad_per_s,
       r.rotation_reduction_factor, r.frames_per_s);
+  if (a.strict && !r.warnings.empty()) {
+    throw std::runtime_error(out_dir.string() + ": " + std::to_string(r.warnings.size()) +
+                             " warning(s) and --strict (the first: " + r.warnings.front() + ")");
+  }
 }
 
 }  // namespace
@@ -81,18 +95,24 @@ void AddVideoCommand(CLI::App& app) {
       "with the gyro integrated over the frame interval, the circle of bearings in the body's\n"
       "horizontal plane (bearings out of view are missing flow), and the 2D wall follower.\n"
       "Writes commands.csv, summary.json and overlay.mp4 into --out (docs/video.md).\n"
-      "Example: wallflow video --video data/gopro/karma.mp4 \\\n"
-      "           --camera kb:data/cameras/gopro_hero5_wide_854x480.yaml \\\n"
-      "           --gyro data/gopro/karma-gyro.csv --out runs/karma");
+      "Example: wallflow video --video data/gopro/karma.mp4 --out runs/karma");
   sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
   sub->add_option("--video", a->video, "Video file (MP4, MKV, ...; decoded with FFmpeg)")->required();
-  sub->add_option("--camera", a->camera, "Camera spec of the video (its size must be the video's)")
-      ->required();
-  sub->add_option("--gyro", a->gyro, "Gyro CSV: t_s,c0,c1,c2 (s, rad/s), optional header")->required();
+  sub->add_option("--camera", a->camera,
+                  "Camera spec of the video (its size must be the video's), or auto: a shipped\n"
+                  "GoPro calibration picked by the telemetry's camera, the size and stabilisation")
+      ->capture_default_str();
+  sub->add_option("--gyro", a->gyro,
+                  "Gyro CSV t_s,c0,c1,c2 (s, rad/s, optional header), or auto: the video's own\n"
+                  "GoPro telemetry (GPMF GYRO)")
+      ->capture_default_str();
   sub->add_option("--gyro-axes", a->gyro_axes,
-                  "Camera axis (FLU: x forward, y left, z up) of each CSV column, signed;\n"
-                  "default: GoPro HERO5 (docs/video.md)")
+                  "Camera axis (FLU: x forward, y left, z up) of each gyro column, signed, or auto\n"
+                  "(search); default: from the telemetry's ORIN/STNM, GoPro HERO5 for a CSV");
+  sub->add_option("--derotation", a->derotation,
+                  "gyro, vision (the rotation fitted to each pair's flow) or auto (vision when\n"
+                  "the footage is stabilised)")
       ->capture_default_str();
   sub->add_option("--time-offset", a->time_offset,
                   "Gyro log time minus video time (s), or auto (estimated from the clip)")
@@ -108,6 +128,7 @@ void AddVideoCommand(CLI::App& app) {
   sub->add_option("--max-frames", a->max_frames, "Process at most N frames (0: all)")->capture_default_str();
   sub->add_flag("--no-overlay", a->no_overlay, "Do not write overlay.mp4");
   sub->add_flag("--no-progress", a->no_progress, "No progress bar");
+  sub->add_flag("--strict", a->strict, "Exit non-zero when the run has a trust warning (outputs are kept)");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
   sub->callback([a] { Run(*a); });
 }

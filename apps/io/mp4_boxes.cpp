@@ -416,6 +416,19 @@ Mp4File ReadMp4(const ByteSource& source) {
   for (const Box& b : kids) {
     if (b.type == "trak") mp4.tracks.push_back(ReadTrack(b, file, source.size()));
   }
+  if (const Box* udta = Find(kids, "udta")) {
+    const std::vector<Box> user = Children(*udta, file);
+    if (const Box* g = Find(user, "GPMF")) {
+      mp4.udta_gpmf.assign(g->body.begin(), g->body.end());
+      mp4.udta_gpmf_offset = g->body_offset;
+    }
+    if (const Box* f = Find(user, "FIRM")) {
+      for (std::uint8_t c : f->body) {
+        if (c < 0x20 || c >= 0x7f) break;
+        mp4.udta_firmware += static_cast<char>(c);
+      }
+    }
+  }
   return mp4;
 }
 

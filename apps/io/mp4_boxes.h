@@ -112,6 +112,12 @@ struct Mp4File {
   std::uint32_t movie_timescale = 0;  ///< mvhd units per second.
   std::uint64_t moov_offset = 0;      ///< File offset of the moov box.
   std::vector<Mp4Track> tracks;
+  /// GoPro's user data: the body of moov/udta/GPMF (global settings as GPMF,
+  /// empty if absent) and its file offset, and the text of moov/udta/FIRM
+  /// (the HERO5's firmware string, empty if absent).
+  std::vector<std::uint8_t> udta_gpmf;
+  std::uint64_t udta_gpmf_offset = 0;
+  std::string udta_firmware;
 };
 
 /// Reads the box tree and every track's sample table. Throws Mp4Error (see

@@ -194,6 +194,28 @@ std::optional<std::string> CameraAxisOfG(char g, bool negative) {
   return axis;
 }
 
+/// The global settings of moov/udta/GPMF (a DEVC of c and f entries).
+void ReadSettings(const Mp4File& mp4, const std::string& file, Telemetry* t) {
+  t->firmware = mp4.udta_firmware;
+  if (mp4.udta_gpmf.empty()) return;
+  std::vector<const GpmfEntry*> todo;
+  const std::vector<GpmfEntry> top = ParseGpmf(mp4.udta_gpmf, mp4.udta_gpmf_offset, file);
+  for (const GpmfEntry& e : top) todo.push_back(&e);
+  while (!todo.empty()) {
+    const GpmfEntry& e = *todo.back();
+    todo.pop_back();
+    for (const GpmfEntry& c : e.children) todo.push_back(&c);
+    if (e.type == 'c' && e.key == "MINF") t->camera_model = Text(e);
+    if (e.type == 'c' && e.key == "FMWR") t->firmware = Text(e);
+    if (e.type == 'c' && e.key == "EISA") t->stabiliser = Text(e);
+    if (e.type == 'c' && e.key == "EISE") t->stabilised = Text(e) == "Y";
+    if (e.key == "SROT" && e.type != 'c' && e.type != 0) {
+      const double ms = FirstNumber(e, file);
+      if (ms > 0 && ms < 1000) t->readout_s = ms * 1e-3;
+    }
+  }
+}
+
 }  // namespace
 
 const TelemetryStream* Telemetry::Find(const std::string& key) const {
@@ -216,6 +238,7 @@ Telemetry ReadTelemetry(const ByteSource& source) {
   t.payloads = track->samples.size();
   t.timescale = track->timescale;
   t.presentation_start_s = track->PresentationStart_s(mp4.movie_timescale);
+  ReadSettings(mp4, file, &t);
   std::vector<Gathering> streams;
   std::vector<std::uint8_t> buf;
   for (std::size_t j = 0; j < track->samples.size(); ++j) {
@@ -315,6 +338,11 @@ std::string TelemetryJson(const Telemetry& t) {
   j["timescale"] = t.timescale;
   j["duration_s"] = t.duration_s;
   j["presentation_start_s"] = t.presentation_start_s;
+  j["camera_model"] = t.camera_model;
+  j["firmware"] = t.firmware;
+  j["stabilised"] = t.stabilised ? nlohmann::ordered_json(*t.stabilised) : nlohmann::ordered_json();
+  j["stabiliser"] = t.stabiliser;
+  j["readout_s"] = t.readout_s ? nlohmann::ordered_json(*t.readout_s) : nlohmann::ordered_json();
   nlohmann::ordered_json streams = nlohmann::ordered_json::object();
   for (const TelemetryStream& s : t.streams) {
     nlohmann::ordered_json o;

@@ -60,6 +60,12 @@ struct Telemetry {
   /// list (0 without one): telemetry time = movie time - presentation_start_s.
   double presentation_start_s = 0.0;
   std::vector<TelemetryStream> streams;
+  /// Global settings from moov/udta (GPMF there, or the HERO5's FIRM box):
+  std::string camera_model;          ///< MINF ("GoPro Max"), empty if absent.
+  std::string firmware;              ///< FMWR or FIRM ("H19.03.01.30.00", "HD5.02.02.00.00").
+  std::optional<bool> stabilised;    ///< EISE "Y"/"N": electronic stabilisation on.
+  std::string stabiliser;            ///< EISA ("HS HLevel": HyperSmooth with horizon levelling).
+  std::optional<double> readout_s;   ///< SROT: sensor readout time of a frame (s).
 
   /// The stream with this key, or nullptr.
   const TelemetryStream* Find(const std::string& key) const;

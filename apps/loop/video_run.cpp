@@ -1,18 +1,19 @@
 #include "apps/loop/video_run.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "apps/io/telemetry.h"
 #include "apps/loop/closed_loop.h"
 #include "apps/loop/plots.h"
 #include "apps/loop/progress.h"
@@ -24,92 +25,8 @@
 namespace wallflow::loop {
 namespace {
 
-constexpr std::size_t kMinFitSamples = 50;
-constexpr double kCoarseStep_s = 0.005;
-constexpr double kFineStep_s = 0.0002;
-constexpr int kAlternations = 6;
-
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-/// Normal equations of J(w) = sum_i (y_i - a_i . w)^2 over the kept samples.
-RotationFit Accumulate(const std::vector<Eigen::Vector3d>& a, const std::vector<double>& y,
-                       const std::vector<std::uint8_t>& keep) {
-  RotationFit f;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (!keep[i]) continue;
-    f.H += a[i] * a[i].transpose();
-    f.b += y[i] * a[i];
-    f.c += y[i] * y[i];
-    ++f.samples;
-  }
-  if (f.samples >= kMinFitSamples) {
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(f.H);
-    if (eig.eigenvalues()(0) > 1e-6 * std::max(eig.eigenvalues()(2), 1e-300)) {
-      f.w_fit_C = f.H.ldlt().solve(f.b);
-      f.ok = f.w_fit_C.allFinite();
-    }
-  }
-  if (!f.ok) f.w_fit_C.setZero();
-  return f;
-}
-
-/// Rows of the epipolar residual for translation direction v: n_i = unit
-/// (r_i x v), y_i = n_i . d_i, a_i = dt (n_i x r_i) (n . (r x w) = w . (n x r)).
-/// Samples within ~3 degrees of the focus of expansion (|r x v| < 0.05) carry no
-/// direction and are left out.
-void EpipolarRows(const std::vector<Eigen::Vector3d>& r0, const std::vector<Eigen::Vector3d>& d,
-                  const Eigen::Vector3d& v, double dt_s, std::vector<Eigen::Vector3d>* a,
-                  std::vector<double>* y, std::vector<std::uint8_t>* usable) {
-  a->assign(r0.size(), Eigen::Vector3d::Zero());
-  y->assign(r0.size(), 0.0);
-  usable->assign(r0.size(), 0);
-  for (std::size_t i = 0; i < r0.size(); ++i) {
-    const Eigen::Vector3d n = r0[i].cross(v);
-    const double len = n.norm();
-    if (len < 0.05) continue;
-    const Eigen::Vector3d nu = n / len;
-    (*a)[i] = dt_s * nu.cross(r0[i]);
-    (*y)[i] = nu.dot(d[i]);
-    (*usable)[i] = 1;
-  }
-}
-
-/// The translation direction that best explains the derotated flow u_i:
-/// u_i lies in the plane of r_i and v, so v minimises sum ((u_i x r_i) . v)^2.
-Eigen::Vector3d TranslationDirection(const std::vector<Eigen::Vector3d>& r0,
-                                     const std::vector<Eigen::Vector3d>& d, const Eigen::Vector3d& w,
-                                     double dt_s, const std::vector<std::uint8_t>& keep) {
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  for (std::size_t i = 0; i < r0.size(); ++i) {
-    if (!keep[i]) continue;
-    const Eigen::Vector3d m = (d[i] - dt_s * r0[i].cross(w)).cross(r0[i]);
-    M += m * m.transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(M);
-  return eig.eigenvectors().col(0);
-}
-
-/// The log covers every pair at offset d.
-bool CoversAll(const OffsetProblem& p, const vision::GyroLog& g, double d) {
-  return g.Covers(p.t0_s.front() + d, p.t1_s.back() + d);
-}
-
-/// sum_k J_k(gyro mean rate at offset d) over pairs with a fit.
-double Unexplained(const OffsetProblem& p, const vision::GyroLog& g, double d) {
-  double sum = 0.0;
-  for (std::size_t k = 0; k < p.fits.size(); ++k) {
-    if (!p.fits[k].ok) continue;
-    sum += p.fits[k].J(g.MeanRate(p.t0_s[k] + d, p.t1_s[k] + d));
-  }
-  return sum;
-}
-
-double TotalEnergy(const OffsetProblem& p) {
-  double sum = 0.0;
-  for (const auto& f : p.fits) sum += f.ok ? f.c : 0.0;
-  return sum;
 }
 
 std::string Num(double v) { return std::isfinite(v) ? fmt::format("{:.9g}", v) : std::string("nan"); }
@@ -119,123 +36,42 @@ nlohmann::json NumberOrNull(double v) { return std::isfinite(v) ? nlohmann::json
 /// Flow stored for the second pass: at the resampler's taps and at the arrow grid.
 struct PairRecord {
   double t0_s = 0, t1_s = 0;
+  std::int64_t frame = 0;  ///< Index of the pair's second frame.
   std::vector<cv::Vec2f> tap_flow;
   std::vector<std::uint8_t> tap_valid;
   std::vector<cv::Vec2f> arrow_flow;
   std::vector<std::uint8_t> arrow_valid;
 };
 
-}  // namespace
+/// What the options resolve to before any flow is computed.
+struct VideoInputs {
+  std::optional<io::Telemetry> telemetry;
+  std::optional<vision::GyroLog> raw_gyro;  ///< Stored axes.
+  std::string gyro_source;
+  vision::GyroAxisMap axes;
+  bool auto_axes = false;
+  std::string axes_source;
+  std::string camera, camera_source;
+  double offset_center_s = 0.0;
+  /// Video time window whose pairs are processed.
+  double window_lo_s = -std::numeric_limits<double>::infinity();
+  double window_hi_s = std::numeric_limits<double>::infinity();
+};
 
-RotationFit FitRotation(const vision::CameraModel& camera, const vision::PixelFlow& flow, double dt_s,
-                        int step_px) {
-  if (step_px < 1) throw std::invalid_argument("rotation fit: grid step must be >= 1 px");
-  std::vector<Eigen::Vector3d> r0, d;
-  for (int row = step_px / 2; row < flow.height(); row += step_px) {
-    for (int col = step_px / 2; col < flow.width(); col += step_px) {
-      if (!flow.valid.at<std::uint8_t>(row, col)) continue;
-      const cv::Vec2f f = flow.flow_px_per_frame.at<cv::Vec2f>(row, col);
-      if (!std::isfinite(f[0]) || !std::isfinite(f[1])) continue;
-      const Eigen::Vector2d p(col + 0.5, row + 0.5);
-      const auto a = camera.PixelToRay(p);
-      const auto b = camera.PixelToRay(p + Eigen::Vector2d(f[0], f[1]));
-      if (!a || !b) continue;
-      r0.push_back(a->normalized());
-      d.push_back(b->normalized() - r0.back());
-    }
-  }
-  RotationFit fit;
-  if (r0.size() < kMinFitSamples) return fit;
-  // Alternate: the rotation given the translation direction (linear), the
-  // direction given the rotation (an eigenvector); start from no rotation.
-  // Then trim samples more than 3 median residuals off (moving things,
-  // flow errors) and alternate again.
-  std::vector<std::uint8_t> keep(r0.size(), 1), usable;
-  std::vector<Eigen::Vector3d> a;
-  std::vector<double> y;
-  Eigen::Vector3d w = Eigen::Vector3d::Zero();
-  for (int round = 0; round < 2; ++round) {
-    for (int it = 0; it < kAlternations; ++it) {
-      fit.v_dir_C = TranslationDirection(r0, d, w, dt_s, keep);
-      EpipolarRows(r0, d, fit.v_dir_C, dt_s, &a, &y, &usable);
-      for (std::size_t i = 0; i < keep.size(); ++i) usable[i] = usable[i] && keep[i];
-      const RotationFit next = Accumulate(a, y, usable);
-      if (!next.ok) return fit;
-      const Eigen::Vector3d v = fit.v_dir_C;
-      fit = next;
-      fit.v_dir_C = v;
-      w = fit.w_fit_C;
-    }
-    if (round == 1) break;
-    std::vector<double> res;
-    for (std::size_t i = 0; i < r0.size(); ++i) {
-      if (usable[i]) res.push_back(std::abs(y[i] - a[i].dot(w)));
-    }
-    std::nth_element(res.begin(), res.begin() + static_cast<std::ptrdiff_t>(res.size() / 2), res.end());
-    const double limit = 3.0 * res[res.size() / 2];
-    for (std::size_t i = 0; i < r0.size(); ++i) keep[i] = usable[i] && std::abs(y[i] - a[i].dot(w)) <= limit;
-  }
-  return fit;
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
 }
 
-OffsetFit EstimateTimeOffset(const OffsetProblem& p, const vision::GyroLog& g, double center_s,
-                             double half_range_s) {
-  if (p.fits.empty() || p.t0_s.size() != p.fits.size() || p.t1_s.size() != p.fits.size()) {
-    throw std::invalid_argument("time offset: no frame pairs");
-  }
-  const double total = TotalEnergy(p);
-  if (!(total > 0)) {
-    throw std::invalid_argument("time offset: no frame pair has a rotation fit (too little texture?)");
-  }
-  // Offsets at which the log covers every pair.
-  const double lo = std::max(center_s - half_range_s, g.t_begin_s() - p.t0_s.front());
-  const double hi = std::min(center_s + half_range_s, g.t_end_s() - p.t1_s.back());
-  if (!(lo <= hi)) {
-    throw std::runtime_error(fmt::format(
-        "{}: the gyro log ({:.6g} .. {:.6g} s) does not cover the video ({:.6g} .. {:.6g} s) at any "
-        "time offset in {:.6g} .. {:.6g} s",
-        g.source(), g.t_begin_s(), g.t_end_s(), p.t0_s.front(), p.t1_s.back(), center_s - half_range_s,
-        center_s + half_range_s));
-  }
-  OffsetFit fit;
-  fit.estimated = true;
-  fit.search_lo_s = lo;
-  fit.search_hi_s = hi;
-  double best = lo, best_cost = std::numeric_limits<double>::infinity();
-  const int n = static_cast<int>(std::floor((hi - lo) / kCoarseStep_s)) + 1;
-  for (int i = 0; i <= n; ++i) {
-    const double d = std::min(hi, lo + i * kCoarseStep_s);
-    const double cost = Unexplained(p, g, d);
-    fit.curve.emplace_back(d, 1.0 - cost / total);
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = d;
-    }
-  }
-  const double a = std::max(lo, best - kCoarseStep_s), b = std::min(hi, best + kCoarseStep_s);
-  for (double d = a; d <= b + 1e-12; d += kFineStep_s) {
-    const double dd = std::min(d, hi);
-    const double cost = Unexplained(p, g, dd);
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = dd;
-    }
-  }
-  fit.offset_s = best;
-  fit.explained_fraction = 1.0 - best_cost / total;
-  fit.explained_fraction_zero_offset = CoversAll(p, g, 0.0)
-                                           ? 1.0 - Unexplained(p, g, 0.0) / total
-                                           : std::numeric_limits<double>::quiet_NaN();
-  return fit;
+std::string DataDir() {
+  if (const char* d = std::getenv("WALLFLOW_DATA_DIR"); d && *d) return d;
+  return WALLFLOW_DATA_DIR;
 }
 
-VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
-  const auto t_start = std::chrono::steady_clock::now();
+void CheckOptions(const VideoConfig& config) {
   if (config.video.empty()) throw std::invalid_argument("--video: required (a video file)");
-  if (config.camera.empty()) throw std::invalid_argument("--camera: required (the video's camera spec)");
-  if (config.gyro.empty()) throw std::invalid_argument("--gyro: required (a CSV t_s,c0,c1,c2)");
-  const bool auto_axes = config.gyro_axes == "auto";
-  vision::GyroAxisMap axes = auto_axes ? vision::GyroAxisMap() : vision::GyroAxisMap::Parse(config.gyro_axes);
+  if (config.camera.empty()) throw std::invalid_argument("--camera: required (a camera spec or auto)");
+  if (config.gyro.empty()) throw std::invalid_argument("--gyro: required (a CSV t_s,c0,c1,c2, or auto)");
   if (config.time_offset_s && !std::isfinite(*config.time_offset_s)) {
     throw std::invalid_argument("--time-offset: must be finite");
   }
@@ -243,150 +79,250 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
       !(config.offset_search_s >= 0)) {
     throw std::invalid_argument("--offset-search: must be finite and >= 0");
   }
-  const vision::CameraRig rig{vision::CameraModel::Parse(config.camera), config.R_BC};
-  control::WallFollower2DParams fp = config.follower;
-  fp.antipode_policy = kRenderedSensorAntipodePolicy;
-  const control::WallFollower2D follower(fp);
-  const vision::CircleResampler resampler(rig, config.circle);
-  const vision::GyroLog raw_gyro = vision::GyroLog::ReadCsv(config.gyro);
-  vision::GyroLog gyro = raw_gyro.Mapped(axes);
+}
 
-  VideoReader reader(config.video);
-  if (reader.width() != rig.model.width() || reader.height() != rig.model.height()) {
-    throw std::invalid_argument(fmt::format("--camera '{}' is {}x{} but the video '{}' is {}x{}",
-                                            config.camera, rig.model.width(), rig.model.height(),
-                                            config.video, reader.width(), reader.height()));
-  }
-  // A log that cannot cover the clip at any searched offset fails now, not after the flow.
-  if (!config.time_offset_s && reader.duration_s() > 0 && reader.fps() > 0) {
-    const double last_s = reader.duration_s() - 2.0 / reader.fps();  // Conservative last frame time.
-    const double lo = std::max(config.offset_center_s - config.offset_search_s, gyro.t_begin_s());
-    const double hi = std::min(config.offset_center_s + config.offset_search_s, gyro.t_end_s() - last_s);
-    if (last_s > 0 && !(lo <= hi)) {
-      throw std::runtime_error(fmt::format(
-          "{}: the gyro log ({:.6g} .. {:.6g} s) does not cover the video '{}' ({:.6g} s long) at any time "
-          "offset in {:.6g} .. {:.6g} s",
-          gyro.source(), gyro.t_begin_s(), gyro.t_end_s(), config.video, reader.duration_s(),
-          config.offset_center_s - config.offset_search_s, config.offset_center_s + config.offset_search_s));
+/// The gyro log, its axis map and the telemetry, from the options.
+VideoInputs ResolveGyro(const VideoConfig& config) {
+  VideoInputs in;
+  if (config.gyro == "auto" || config.camera == "auto") {
+    try {
+      in.telemetry = io::ReadTelemetry(config.video);
+    } catch (const io::NoTelemetryError&) {
+      if (config.gyro == "auto") throw;
+      throw std::invalid_argument("--camera auto: '" + config.video +
+                                  "' has no GoPro telemetry to pick a camera by; pass --camera SPEC");
     }
   }
-  vision::CameraFlow camera_flow(rig.model,
-                                 vision::MakeFlowEstimator(config.flow_method, {config.flow_threads}),
-                                 config.camera_flow);
-  const int W = rig.model.width(), H = rig.model.height();
+  const io::TelemetryStream* g = nullptr;
+  if (config.gyro == "auto") {
+    in.raw_gyro = io::GyroLogOf(*in.telemetry);
+    in.gyro_source = config.video + " (embedded GPMF GYRO)";
+    g = in.telemetry->Find("GYRO");
+    // Telemetry time is movie time minus the track's presentation start.
+    in.offset_center_s = config.offset_center_s - in.telemetry->presentation_start_s;
+  } else {
+    in.raw_gyro = vision::GyroLog::ReadCsv(config.gyro);
+    in.gyro_source = config.gyro;
+    in.offset_center_s = config.offset_center_s;
+  }
+  in.auto_axes = config.gyro_axes == "auto";
+  if (in.auto_axes) {
+    in.axes_source = "auto (best of the 24 proper maps)";
+  } else if (!config.gyro_axes.empty()) {
+    in.axes = vision::GyroAxisMap::Parse(config.gyro_axes);
+    in.axes_source = "--gyro-axes";
+  } else if (g && io::CameraAxesOf(*g)) {
+    in.axes = vision::GyroAxisMap::Parse(*io::CameraAxesOf(*g));
+    in.axes_source = g->orin.empty() ? "telemetry STNM '" + g->name + "'" : "telemetry ORIN '" + g->orin + "'";
+  } else {
+    in.axes = vision::GyroAxisMap::Parse(kGoProHero5GyroAxes);
+    in.axes_source = "default (GoPro HERO5)";
+  }
+  return in;
+}
 
-  // Pixels the resampler reads, and the overlay's arrow grid.
+/// The camera: the given spec, or the shipped one PickCamera chooses.
+void ResolveCamera(const VideoConfig& config, const VideoReader& reader, VideoInputs* in) {
+  if (config.camera != "auto") {
+    in->camera = config.camera;
+    in->camera_source = "--camera";
+    return;
+  }
+  const io::Telemetry& t = *in->telemetry;
+  std::string why;
+  in->camera = PickCamera(t.camera_model.empty() ? t.device : t.camera_model, t.firmware,
+                          t.stabilised.value_or(false), reader.width(), reader.height(), &why);
+  in->camera_source = "auto: " + why;
+}
+
+/// Checks the log against the video before any flow: a given offset at which
+/// the log covers none of the clip, or a search range at which it covers no
+/// part of it at every offset, fails; partial cover narrows the window of
+/// processed pairs and warns.
+void CheckCoverage(const VideoConfig& config, const VideoReader& reader, const vision::GyroLog& g,
+                   VideoInputs* in, std::vector<std::string>* warnings) {
+  if (!(reader.duration_s() > 0) || !(reader.fps() > 0)) return;
+  const double last_s = reader.duration_s() - 1.0 / reader.fps();  // Last frame's time, about.
+  // Video times covered at every offset in [c - h, c + h] (h = 0 for a given offset).
+  const double c = config.time_offset_s ? *config.time_offset_s : in->offset_center_s;
+  const double h = config.time_offset_s ? 0.0 : config.offset_search_s;
+  // Some offset in the range covers every frame: the search keeps to those offsets.
+  if (std::max(g.t_begin_s(), c - h) <= std::min(g.t_end_s() - last_s, c + h)) return;
+  const double lo = g.t_begin_s() - c + h, hi = g.t_end_s() - c - h;
+  const std::string at = config.time_offset_s ? fmt::format("at --time-offset {:.6g} s", c)
+                                              : fmt::format("at every time offset in {:.6g} .. {:.6g} s", c - h, c + h);
+  if (!(std::min(hi, last_s) - std::max(lo, 0.0) > 2.0 / reader.fps())) {
+    throw std::runtime_error(fmt::format("{}: the gyro log ({:.6g} .. {:.6g} s) does not cover any of the video '{}' "
+                                         "({:.6g} s long) {}",
+                                         in->gyro_source, g.t_begin_s(), g.t_end_s(), config.video,
+                                         reader.duration_s(), at));
+  }
+  in->window_lo_s = std::max(lo, 0.0);
+  in->window_hi_s = std::min(hi, last_s + 1.0 / reader.fps());
+  warnings->push_back(fmt::format("the gyro log ({:.6g} .. {:.6g} s) covers only video {:.3f} .. {:.3f} s {}; "
+                                  "processing that span",
+                                  g.t_begin_s(), g.t_end_s(), in->window_lo_s, in->window_hi_s, at));
+}
+
+/// The resampler's pixels: the flow the second pass needs of each pair.
+std::vector<int> TapPixels(const vision::CircleResampler& resampler, std::size_t bearings) {
   std::vector<int> taps;
-  for (std::size_t i = 0; i < config.circle.bearings; ++i) {
+  for (std::size_t i = 0; i < bearings; ++i) {
     for (std::size_t k = 0; k < resampler.samples_per_bearing(); ++k) {
       const vision::BilinearTaps& t = resampler.taps(i, k);
       if (!t.in_view) continue;
-      for (int j = 0; j < 4; ++j) {
-        if (t.weight[static_cast<std::size_t>(j)] > 0) taps.push_back(t.index[static_cast<std::size_t>(j)]);
+      for (std::size_t j = 0; j < 4; ++j) {
+        if (t.weight[j] > 0) taps.push_back(t.index[j]);
       }
     }
   }
   std::sort(taps.begin(), taps.end());
   taps.erase(std::unique(taps.begin(), taps.end()), taps.end());
-  const std::vector<cv::Point> arrows = OverlayArrowGrid(rig.model, camera_flow.camera_mask());
+  return taps;
+}
 
-  // Pass 1: flow of every pair, its rotation fit, and what pass 2 needs of it.
-  VideoResult result;
-  result.width = W;
-  result.height = H;
-  result.fps = reader.fps();
-  OffsetProblem problem;
+PairRecord Record(const vision::PixelFlow& flow, const std::vector<int>& taps, const std::vector<cv::Point>& arrows) {
+  PairRecord rec;
+  const auto* fl = flow.flow_px_per_frame.ptr<cv::Vec2f>();
+  const auto* va = flow.valid.ptr<std::uint8_t>();
+  rec.tap_flow.reserve(taps.size());
+  for (int idx : taps) {
+    rec.tap_flow.push_back(fl[idx]);
+    rec.tap_valid.push_back(va[idx]);
+  }
+  for (const cv::Point& a : arrows) {
+    rec.arrow_flow.push_back(flow.flow_px_per_frame.at<cv::Vec2f>(a));
+    rec.arrow_valid.push_back(flow.valid.at<std::uint8_t>(a));
+  }
+  return rec;
+}
+
+/// Pass 1: the flow of every pair in the window, its rotation fit, and what pass 2 needs of it.
+struct FlowPass {
+  vision::OffsetProblem problem;
   std::vector<PairRecord> records;
+};
+
+FlowPass ComputeFlow(const VideoConfig& config, const VideoInputs& in, const vision::CameraModel& model,
+                     vision::CameraFlow& camera_flow, VideoReader& reader, const std::vector<int>& taps,
+                     const std::vector<cv::Point>& arrows, VideoResult* result) {
+  FlowPass pass;
   const std::int64_t hint = config.max_frames > 0 ? config.max_frames : reader.frame_count_hint();
-  {
-    ProgressBar bar("video: flow", config.progress && ProgressBar::StderrIsTerminal());
-    std::optional<VideoFrame> prev = reader.Next();
-    if (!prev) throw std::runtime_error(config.video + ": the video has no frames");
-    result.frames = 1;
-    while (config.max_frames <= 0 || result.frames < config.max_frames) {
-      std::optional<VideoFrame> cur = reader.Next();
-      if (!cur) break;
-      ++result.frames;
-      const double dt = cur->t_s - prev->t_s;
-      if (!(dt > 0)) {
-        throw std::runtime_error(fmt::format("{}: frame {} at {:.6g} s is not after frame {} at {:.6g} s",
-                                             config.video, cur->index, cur->t_s, prev->index, prev->t_s));
-      }
-      if (config.time_offset_s && !gyro.Covers(prev->t_s + *config.time_offset_s,
-                                               cur->t_s + *config.time_offset_s)) {
-        throw std::runtime_error(fmt::format(
-            "{}: the gyro log ({:.6g} .. {:.6g} s) does not cover frames {}-{} of '{}' ({:.6g} .. {:.6g} s "
-            "video time, {:.6g} .. {:.6g} s log time at --time-offset {:.6g})",
-            gyro.source(), gyro.t_begin_s(), gyro.t_end_s(), prev->index, cur->index, config.video,
-            prev->t_s, cur->t_s, prev->t_s + *config.time_offset_s, cur->t_s + *config.time_offset_s,
-            *config.time_offset_s));
-      }
+  ProgressBar bar("video: flow", config.progress && ProgressBar::StderrIsTerminal());
+  std::optional<VideoFrame> prev = reader.Next();
+  if (!prev) throw std::runtime_error(config.video + ": the video has no frames");
+  result->frames = 1;
+  while (config.max_frames <= 0 || result->frames < config.max_frames) {
+    std::optional<VideoFrame> cur = reader.Next();
+    if (!cur) break;
+    ++result->frames;
+    if (!(cur->t_s > prev->t_s)) {
+      throw std::runtime_error(fmt::format("{}: frame {} at {:.6g} s is not after frame {} at {:.6g} s",
+                                           config.video, cur->index, cur->t_s, prev->index, prev->t_s));
+    }
+    if (prev->t_s >= in.window_lo_s && cur->t_s <= in.window_hi_s) {
       const auto tf = std::chrono::steady_clock::now();
       const vision::PixelFlow flow = camera_flow.Estimate(prev->grey, cur->grey);
-      result.flow_time_s += SecondsSince(tf);
-      problem.t0_s.push_back(prev->t_s);
-      problem.t1_s.push_back(cur->t_s);
-      problem.fits.push_back(FitRotation(rig.model, flow, dt, config.rotation_grid_px));
-      PairRecord rec;
+      result->flow_time_s += SecondsSince(tf);
+      pass.problem.t0_s.push_back(prev->t_s);
+      pass.problem.t1_s.push_back(cur->t_s);
+      pass.problem.fits.push_back(vision::FitRotation(model, flow, cur->t_s - prev->t_s, config.rotation_grid_px));
+      PairRecord rec = Record(flow, taps, arrows);
       rec.t0_s = prev->t_s;
       rec.t1_s = cur->t_s;
-      const auto* fl = flow.flow_px_per_frame.ptr<cv::Vec2f>();
-      const auto* va = flow.valid.ptr<std::uint8_t>();
-      rec.tap_flow.reserve(taps.size());
-      for (int idx : taps) {
-        rec.tap_flow.push_back(fl[idx]);
-        rec.tap_valid.push_back(va[idx]);
-      }
-      for (const cv::Point& a : arrows) {
-        rec.arrow_flow.push_back(flow.flow_px_per_frame.at<cv::Vec2f>(a));
-        rec.arrow_valid.push_back(flow.valid.at<std::uint8_t>(a));
-      }
-      records.push_back(std::move(rec));
-      prev = std::move(cur);
-      if (hint > 1) {
-        bar.Update(std::min(1.0, static_cast<double>(result.frames) / static_cast<double>(hint)),
-                   fmt::format("frame {} of {}", result.frames, hint));
-      }
+      rec.frame = cur->index;
+      pass.records.push_back(std::move(rec));
     }
-    bar.Finish();
+    prev = std::move(cur);
+    if (hint > 1) {
+      bar.Update(std::min(1.0, static_cast<double>(result->frames) / static_cast<double>(hint)),
+                 fmt::format("frame {} of {}", result->frames, hint));
+    }
   }
-  if (records.empty()) throw std::runtime_error(config.video + ": needs at least two frames, has one");
+  bar.Finish();
+  if (pass.records.empty()) {
+    throw std::runtime_error(config.video + ": no frame pair to process (fewer than two frames in the span)");
+  }
+  return pass;
+}
 
-  // The axis map: each of the 24 proper signed permutations, the best agreement wins.
-  std::vector<std::pair<std::string, double>> axis_candidates;
-  if (auto_axes) {
+/// The axis map (searched when auto) and the time offset.
+void SolveAxesAndOffset(const VideoConfig& config, const VideoInputs& in, const vision::OffsetProblem& problem,
+                        vision::GyroAxisMap* axes, VideoResult* result,
+                        std::vector<std::pair<std::string, double>>* candidates) {
+  auto solve = [&](const vision::GyroLog& g) {
+    return config.time_offset_s
+               ? vision::GivenOffset(problem, g, *config.time_offset_s)
+               : vision::EstimateTimeOffset(problem, g, in.offset_center_s, config.offset_search_s);
+  };
+  if (in.auto_axes) {
     double best = -std::numeric_limits<double>::infinity();
     for (const vision::GyroAxisMap& m : vision::GyroAxisMap::AllProper()) {
-      const vision::GyroLog g = raw_gyro.Mapped(m);
-      const double e = config.time_offset_s
-                           ? 1.0 - Unexplained(problem, g, *config.time_offset_s) / TotalEnergy(problem)
-                           : EstimateTimeOffset(problem, g, config.offset_center_s, config.offset_search_s)
-                                 .explained_fraction;
-      axis_candidates.emplace_back(m.spec, e);
+      const double e = solve(in.raw_gyro->Mapped(m)).explained_fraction;
+      candidates->emplace_back(m.spec, e);
       if (e > best) {
         best = e;
-        axes = m;
+        *axes = m;
       }
     }
-    gyro = raw_gyro.Mapped(axes);
   }
+  result->offset = solve(in.raw_gyro->Mapped(*axes));
+  result->offset.estimated = !config.time_offset_s;
+}
 
-  // The time offset.
-  if (config.time_offset_s) {
-    result.offset.offset_s = *config.time_offset_s;
-    const double total = TotalEnergy(problem);
-    result.offset.explained_fraction =
-        total > 0 ? 1.0 - Unexplained(problem, gyro, *config.time_offset_s) / total
-                  : std::numeric_limits<double>::quiet_NaN();
-    result.offset.explained_fraction_zero_offset =
-        total > 0 && CoversAll(problem, gyro, 0.0) ? 1.0 - Unexplained(problem, gyro, 0.0) / total
-                                                   : std::numeric_limits<double>::quiet_NaN();
-  } else {
-    result.offset = EstimateTimeOffset(problem, gyro, config.offset_center_s, config.offset_search_s);
+/// Stabilisation: the file says so, or the gyro explains little while the
+/// flow shows much less rotation than the gyro (the stabiliser removed it).
+std::string DetectStabilisation(const VideoInputs& in, const VideoResult& r) {
+  if (in.telemetry && in.telemetry->stabilised.value_or(false)) {
+    return "telemetry EISE Y" + (in.telemetry->stabiliser.empty() ? "" : " (" + in.telemetry->stabiliser + ")");
   }
-  const double offset = result.offset.offset_s;
+  if (r.offset.explained_fraction < 0.3 && r.flow_to_gyro_scale < 0.6 &&
+      r.gyro_rotation_rms_rad_per_s >= kMinStabilisedGyroRotation_rad_per_s) {
+    return fmt::format("flow (the gyro explains {:.0f} %, the flow shows x{:.2f} of its rotation)",
+                       100 * r.offset.explained_fraction, r.flow_to_gyro_scale);
+  }
+  return "";
+}
 
-  // Pass 2: derotate, resample, control; the overlay.
+/// Accumulated over pass 2: the rotation before and after derotation.
+struct RotationStats {
+  double before = 0, after = 0, turn_before = 0, turn_after = 0;
+  std::size_t fitted = 0;
+};
+
+/// RMS of the gyro's mean rate over the pairs with a fit (rad/s).
+double GyroRotationRms(const vision::OffsetProblem& p, const vision::GyroLog& gyro, double offset) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < p.fits.size(); ++k) {
+    if (!p.fits[k].ok) continue;
+    sum += gyro.MeanRate(p.t0_s[k] + offset, p.t1_s[k] + offset).squaredNorm();
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+}
+
+/// flow_to_gyro_scale: s minimising sum_k J_k(s w_gyro,k).
+double FlowToGyroScale(const vision::OffsetProblem& p, const vision::GyroLog& gyro, double offset) {
+  double num = 0, den = 0;
+  for (std::size_t k = 0; k < p.fits.size(); ++k) {
+    if (!p.fits[k].ok) continue;
+    const Eigen::Vector3d w = gyro.MeanRate(p.t0_s[k] + offset, p.t1_s[k] + offset);
+    num += p.fits[k].b.dot(w);
+    den += w.dot(p.fits[k].H * w);
+  }
+  return den > 0 ? num / den : std::numeric_limits<double>::quiet_NaN();
+}
+
+/// Pass 2: derotate, resample, control; the overlay.
+void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const vision::CircleResampler& resampler,
+                 const vision::GyroLog& gyro, const FlowPass& pass, const std::vector<int>& taps,
+                 const std::vector<cv::Point>& arrows, bool vision_derotation, const OutputDir& out,
+                 VideoResult* result, RotationStats* stats) {
+  control::WallFollower2DParams fp = config.follower;
+  fp.antipode_policy = kRenderedSensorAntipodePolicy;
+  const control::WallFollower2D follower(fp);
+  const int W = rig.model.width(), H = rig.model.height();
   vision::PixelFlow sparse;
   sparse.flow_px_per_frame = cv::Mat(H, W, CV_32FC2, cv::Scalar(0, 0));
   sparse.valid = cv::Mat(H, W, CV_8UC1, cv::Scalar(0));
@@ -395,78 +331,110 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   const std::filesystem::path overlay_tmp = out.Path("overlay.mp4.partial.mp4");
   if (config.overlay) {
     again.emplace(config.video);
-    again->Next();  // Pair k is drawn on its second frame.
-    overlay = std::make_unique<VideoOverlay>(overlay_tmp.string(), rig,
-                                             result.fps > 0 ? result.fps : 30.0, W, H);
+    overlay = std::make_unique<VideoOverlay>(overlay_tmp.string(), rig, result->fps > 0 ? result->fps : 30.0, W, H);
   }
-  double sum_before = 0, sum_after = 0, turn_before = 0, turn_after = 0, scale_num = 0, scale_den = 0;
-  std::size_t fitted = 0;
-  {
-    ProgressBar bar("video: control", config.progress && ProgressBar::StderrIsTerminal() && config.overlay);
-    for (std::size_t k = 0; k < records.size(); ++k) {
-      const PairRecord& rec = records[k];
-      auto* fl = sparse.flow_px_per_frame.ptr<cv::Vec2f>();
-      auto* va = sparse.valid.ptr<std::uint8_t>();
-      for (std::size_t j = 0; j < taps.size(); ++j) {
-        fl[taps[j]] = rec.tap_flow[j];
-        va[taps[j]] = rec.tap_valid[j];
-      }
-      VideoStep s;
-      s.t_s = rec.t1_s;
-      s.dt_s = rec.t1_s - rec.t0_s;
-      const Eigen::Vector3d w_C = gyro.MeanRate(rec.t0_s + offset, rec.t1_s + offset);
-      s.gyro_w_WB_B = rig.R_BC * w_C;
-      const control::CircleFlow circle = resampler.Resample(sparse, s.dt_s, s.gyro_w_WB_B);
-      s.command = follower.Update(circle);
-      s.valid_fraction = circle.valid_fraction();
-      const RotationFit& fit = problem.fits[k];
-      s.fit_ok = fit.ok;
-      s.flow_w_C = fit.w_fit_C;
-      s.residual_w_C = fit.ok ? Eigen::Vector3d(fit.w_fit_C - w_C) : Eigen::Vector3d::Zero();
-      if (fit.ok) {
-        sum_before += fit.w_fit_C.squaredNorm();
-        sum_after += s.residual_w_C.squaredNorm();
-        ++fitted;
-        scale_num += fit.b.dot(w_C);
-        scale_den += w_C.dot(fit.H * w_C);
-        if (w_C.norm() > kTurnRate_rad_per_s) {
-          turn_before += fit.w_fit_C.squaredNorm();
-          turn_after += s.residual_w_C.squaredNorm();
-          ++result.turning_pairs;
-        }
-      }
-      if (overlay) {
-        std::optional<VideoFrame> frame = again->Next();
-        if (!frame) throw std::runtime_error(config.video + ": fewer frames on the second reading");
-        overlay->Add(frame->bgr, arrows, rec.arrow_flow, rec.arrow_valid, w_C, s.dt_s, circle, s.command,
-                     s.t_s, s.residual_w_C.norm());
-        bar.Update(static_cast<double>(k + 1) / static_cast<double>(records.size()), "overlay");
-      }
-      result.steps.push_back(s);
+  const double offset = result->offset.offset_s;
+  ProgressBar bar("video: control", config.progress && ProgressBar::StderrIsTerminal() && config.overlay);
+  for (std::size_t k = 0; k < pass.records.size(); ++k) {
+    const PairRecord& rec = pass.records[k];
+    auto* fl = sparse.flow_px_per_frame.ptr<cv::Vec2f>();
+    auto* va = sparse.valid.ptr<std::uint8_t>();
+    for (std::size_t j = 0; j < taps.size(); ++j) {
+      fl[taps[j]] = rec.tap_flow[j];
+      va[taps[j]] = rec.tap_valid[j];
     }
-    bar.Finish();
+    const vision::RotationFit& fit = pass.problem.fits[k];
+    VideoStep s;
+    s.t_s = rec.t1_s;
+    s.dt_s = rec.t1_s - rec.t0_s;
+    const Eigen::Vector3d gyro_C = gyro.MeanRate(rec.t0_s + offset, rec.t1_s + offset);
+    const Eigen::Vector3d w_C = vision_derotation && fit.ok ? fit.w_fit_C : gyro_C;
+    s.gyro_w_WB_B = rig.R_BC * gyro_C;
+    const control::CircleFlow circle = resampler.Resample(sparse, s.dt_s, rig.R_BC * w_C);
+    s.command = follower.Update(circle);
+    s.valid_fraction = circle.valid_fraction();
+    s.fit_ok = fit.ok;
+    s.flow_w_C = fit.w_fit_C;
+    s.residual_w_C = fit.ok ? Eigen::Vector3d(fit.w_fit_C - w_C) : Eigen::Vector3d::Zero();
+    result->pairs_with_flow += s.command.flow_available ? 1 : 0;
+    if (fit.ok) {
+      stats->before += fit.w_fit_C.squaredNorm();
+      stats->after += s.residual_w_C.squaredNorm();
+      ++stats->fitted;
+      if (gyro_C.norm() > kTurnRate_rad_per_s) {
+        stats->turn_before += fit.w_fit_C.squaredNorm();
+        stats->turn_after += s.residual_w_C.squaredNorm();
+        ++result->turning_pairs;
+      }
+    }
+    if (overlay) {
+      std::optional<VideoFrame> frame;
+      do {
+        frame = again->Next();
+      } while (frame && frame->index < rec.frame);
+      if (!frame) throw std::runtime_error(config.video + ": fewer frames on the second reading");
+      overlay->Add(frame->bgr, arrows, rec.arrow_flow, rec.arrow_valid, w_C, s.dt_s, circle, s.command, s.t_s,
+                   s.residual_w_C.norm());
+      bar.Update(static_cast<double>(k + 1) / static_cast<double>(pass.records.size()), "overlay");
+    }
+    result->steps.push_back(s);
   }
+  bar.Finish();
   if (overlay) {
     overlay->Close();
     std::filesystem::rename(overlay_tmp, out.Path("overlay.mp4"));
   }
-  if (fitted > 0) {
-    result.rms_rotation_before_rad_per_s = std::sqrt(sum_before / static_cast<double>(fitted));
-    result.rms_rotation_after_rad_per_s = std::sqrt(sum_after / static_cast<double>(fitted));
-    result.rotation_reduction_factor =
-        result.rms_rotation_after_rad_per_s > 0
-            ? result.rms_rotation_before_rad_per_s / result.rms_rotation_after_rad_per_s
-            : std::numeric_limits<double>::infinity();
-    result.flow_to_gyro_scale = scale_den > 0 ? scale_num / scale_den : std::numeric_limits<double>::quiet_NaN();
-  }
-  if (result.turning_pairs > 0) {
-    const double n = static_cast<double>(result.turning_pairs);
-    result.turning_rms_before_rad_per_s = std::sqrt(turn_before / n);
-    result.turning_rms_after_rad_per_s = std::sqrt(turn_after / n);
-    result.turning_reduction_factor = result.turning_rms_before_rad_per_s / result.turning_rms_after_rad_per_s;
-  }
+}
 
-  // commands.csv
+void Summarise(const RotationStats& st, bool vision_derotation, VideoResult* r) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (st.fitted > 0) {
+    r->rms_rotation_before_rad_per_s = std::sqrt(st.before / static_cast<double>(st.fitted));
+    r->rms_rotation_after_rad_per_s = std::sqrt(st.after / static_cast<double>(st.fitted));
+    r->rotation_reduction_factor = vision_derotation ? nan
+                                   : r->rms_rotation_after_rad_per_s > 0
+                                       ? r->rms_rotation_before_rad_per_s / r->rms_rotation_after_rad_per_s
+                                       : std::numeric_limits<double>::infinity();
+  }
+  if (r->turning_pairs > 0) {
+    const double n = static_cast<double>(r->turning_pairs);
+    r->turning_rms_before_rad_per_s = std::sqrt(st.turn_before / n);
+    r->turning_rms_after_rad_per_s = std::sqrt(st.turn_after / n);
+    r->turning_reduction_factor =
+        vision_derotation ? nan : r->turning_rms_before_rad_per_s / r->turning_rms_after_rad_per_s;
+  }
+}
+
+/// The trust warnings of a finished run.
+void Warn(const VideoResult& r, std::vector<std::string>* w) {
+  const vision::SyncConfidence& c = r.offset.confidence;
+  if (r.offset.estimated && !c.synchronisable) {
+    w->push_back(fmt::format(
+        "time offset not synchronisable (needs minimum depth >= {}, explained >= {}, flow rotation >= {} rad/s "
+        "RMS; has {:.3f}, {:.3f}, {:.3f}, width {:.3f} s): the offset {:.4f} s is not to be trusted",
+        vision::kMinSyncDepth, vision::kMinSyncExplained, vision::kMinSyncRotation_rad_per_s, c.depth,
+        r.offset.explained_fraction, c.rotation_rms_rad_per_s, c.width_s, r.offset.offset_s));
+  }
+  if (!(r.offset.explained_fraction >= kMinExplainedFraction)) {
+    w->push_back(fmt::format("the gyro explains {:.1f} % of the flow's rotation (< {:.0f} %)",
+                             100 * r.offset.explained_fraction, 100 * kMinExplainedFraction));
+  }
+  if (r.rotation_reduction_factor < 1.0) {
+    w->push_back(fmt::format("derotation increased the rotation ({:.3f} -> {:.3f} rad/s RMS, x{:.2f})",
+                             r.rms_rotation_before_rad_per_s, r.rms_rotation_after_rad_per_s,
+                             r.rotation_reduction_factor));
+  }
+  if (!r.stabilisation.empty()) {
+    w->push_back("stabilised footage detected (" + r.stabilisation + "); derotation: " + r.derotation);
+  }
+  const double with_flow = static_cast<double>(r.pairs_with_flow) / static_cast<double>(r.steps.size());
+  if (with_flow < kMinFlowPairFraction) {
+    w->push_back(fmt::format("only {:.0f} % of the pairs have flow (< {:.0f} %)", 100 * with_flow,
+                             100 * kMinFlowPairFraction));
+  }
+}
+
+void WriteCommandsCsv(const VideoResult& result, const OutputDir& out) {
   std::string csv =
       "t,dt,q,yaw_rate,mu,theta_r,cost,side,flow_available,valid_fraction,usable_fraction,"
       "gyro_x,gyro_y,gyro_z,flow_rot_x,flow_rot_y,flow_rot_z,residual_rot_x,residual_rot_y,"
@@ -474,94 +442,184 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   for (const VideoStep& s : result.steps) {
     const auto& c = s.command;
     csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", Num(s.t_s),
-                       Num(s.dt_s), Num(c.q), Num(c.yaw_rate_rad_per_s), Num(c.mu_per_s),
-                       Num(c.theta_ref_rad), Num(c.cost), WallSideName(c.side), c.flow_available ? 1 : 0,
-                       Num(s.valid_fraction), Num(c.usable_fraction), Num(s.gyro_w_WB_B.x()),
-                       Num(s.gyro_w_WB_B.y()), Num(s.gyro_w_WB_B.z()), Num(s.flow_w_C.x()),
-                       Num(s.flow_w_C.y()), Num(s.flow_w_C.z()), Num(s.residual_w_C.x()),
-                       Num(s.residual_w_C.y()), Num(s.residual_w_C.z()), Num(s.residual_w_C.norm()),
-                       s.fit_ok ? 1 : 0);
+                       Num(s.dt_s), Num(c.q), Num(c.yaw_rate_rad_per_s), Num(c.mu_per_s), Num(c.theta_ref_rad),
+                       Num(c.cost), WallSideName(c.side), c.flow_available ? 1 : 0, Num(s.valid_fraction),
+                       Num(c.usable_fraction), Num(s.gyro_w_WB_B.x()), Num(s.gyro_w_WB_B.y()),
+                       Num(s.gyro_w_WB_B.z()), Num(s.flow_w_C.x()), Num(s.flow_w_C.y()), Num(s.flow_w_C.z()),
+                       Num(s.residual_w_C.x()), Num(s.residual_w_C.y()), Num(s.residual_w_C.z()),
+                       Num(s.residual_w_C.norm()), s.fit_ok ? 1 : 0);
   }
   WriteFileAtomic(out.Path("commands.csv"), csv);
-  {
-    std::vector<double> t, q, gz, fz, res;
-    for (const VideoStep& st : result.steps) {
-      t.push_back(st.t_s);
-      q.push_back(st.command.q);
-      const Eigen::Vector3d g_C = rig.R_BC.transpose() * st.gyro_w_WB_B;
-      gz.push_back(g_C.z());
-      fz.push_back(st.flow_w_C.z());
-      res.push_back(st.residual_w_C.norm());
-    }
-    WriteFileAtomic(out.Path("timeseries.png"),
-                    EncodePng(DrawTimeSeries(t, {q, gz, fz, res},
-                                             {"q (rad/s)", "gyro z_C (rad/s)", "flow rotation z_C (rad/s)",
-                                              "|residual rotation| (rad/s)"},
-                                             {}, "rad/s",
-                                             fmt::format("{}: q, gyro and the flow's rotation, offset {:.3f} s",
-                                                         std::filesystem::path(config.video).filename().string(),
-                                                         offset))));
-  }
+}
 
-  result.wall_time_s = SecondsSince(t_start);
-  result.frames_per_s = static_cast<double>(records.size()) / result.wall_time_s;
+void WriteTimeSeries(const VideoConfig& config, const vision::CameraRig& rig, const VideoResult& result,
+                     const OutputDir& out) {
+  std::vector<double> t, q, gz, fz, res;
+  for (const VideoStep& st : result.steps) {
+    t.push_back(st.t_s);
+    q.push_back(st.command.q);
+    gz.push_back((rig.R_BC.transpose() * st.gyro_w_WB_B).z());
+    fz.push_back(st.flow_w_C.z());
+    res.push_back(st.residual_w_C.norm());
+  }
+  WriteFileAtomic(out.Path("timeseries.png"),
+                  EncodePng(DrawTimeSeries(
+                      t, {q, gz, fz, res},
+                      {"q (rad/s)", "gyro z_C (rad/s)", "flow rotation z_C (rad/s)", "|residual rotation| (rad/s)"},
+                      {}, "rad/s",
+                      fmt::format("{}: q, gyro and the flow's rotation, offset {:.3f} s",
+                                  std::filesystem::path(config.video).filename().string(), result.offset.offset_s))));
+}
+
+nlohmann::ordered_json OffsetJson(const vision::OffsetFit& f) {
+  nlohmann::ordered_json o;
+  o["offset_s"] = f.offset_s;
+  o["mode"] = f.estimated ? "auto" : "given";
+  o["explained_fraction"] = NumberOrNull(f.explained_fraction);
+  o["explained_fraction_at_zero_offset"] = NumberOrNull(f.explained_fraction_zero_offset);
+  if (f.estimated) {
+    o["search_s"] = {f.search_lo_s, f.search_hi_s};
+    o["synchronisable"] = f.confidence.synchronisable;
+    o["minimum_depth"] = NumberOrNull(f.confidence.depth);
+    o["minimum_width_s"] = NumberOrNull(f.confidence.width_s);
+    o["flow_rotation_rms_rad_per_s"] = f.confidence.rotation_rms_rad_per_s;
+    nlohmann::json curve = nlohmann::json::array();
+    for (const auto& [d, e] : f.curve) curve.push_back({d, e});
+    o["curve_offset_s_explained"] = curve;
+  }
+  return o;
+}
+
+void WriteSummary(const VideoConfig& config, const VideoInputs& in, const vision::GyroLog& gyro,
+                  const VideoResult& r, const std::vector<std::pair<std::string, double>>& candidates,
+                  const OutputDir& out) {
   double mean_q = 0, mean_valid = 0;
-  for (const auto& s : result.steps) {
+  for (const auto& s : r.steps) {
     mean_q += s.command.q;
     mean_valid += s.valid_fraction;
   }
-  mean_q /= static_cast<double>(result.steps.size());
-  mean_valid /= static_cast<double>(result.steps.size());
+  const double n = static_cast<double>(r.steps.size());
   nlohmann::ordered_json j;
   j["video"] = config.video;
-  j["camera"] = config.camera;
-  j["gyro"] = config.gyro;
-  j["gyro_axes"] = axes.spec;
-  if (auto_axes) {
+  j["camera"] = r.camera;
+  j["camera_source"] = in.camera_source;
+  j["gyro"] = in.gyro_source;
+  j["gyro_axes"] = r.gyro_axes;
+  j["gyro_axes_source"] = in.axes_source;
+  if (!candidates.empty()) {
     nlohmann::ordered_json cand;
-    for (const auto& [spec, e] : axis_candidates) cand[spec] = e;
+    for (const auto& [spec, e] : candidates) cand[spec] = e;
     j["gyro_axes_candidates_explained"] = cand;
   }
   j["gyro_samples"] = gyro.size();
   j["gyro_span_s"] = {gyro.t_begin_s(), gyro.t_end_s()};
   j["gyro_median_interval_s"] = gyro.median_interval_s();
-  j["width"] = W;
-  j["height"] = H;
-  j["fps"] = result.fps;
-  j["frames"] = result.frames;
-  j["pairs"] = records.size();
+  j["width"] = r.width;
+  j["height"] = r.height;
+  j["fps"] = r.fps;
+  j["frames"] = r.frames;
+  j["pairs"] = r.steps.size();
+  j["span_s"] = {r.span_begin_s, r.span_end_s};
   j["flow_method"] = config.flow_method;
   j["bearings"] = config.circle.bearings;
   j["antipode_policy"] = "one-sided (kRenderedSensorAntipodePolicy)";
-  nlohmann::ordered_json o;
-  o["offset_s"] = offset;
-  o["mode"] = result.offset.estimated ? "auto" : "given";
-  o["explained_fraction"] = NumberOrNull(result.offset.explained_fraction);
-  o["explained_fraction_at_zero_offset"] = NumberOrNull(result.offset.explained_fraction_zero_offset);
-  if (result.offset.estimated) {
-    o["search_s"] = {result.offset.search_lo_s, result.offset.search_hi_s};
-    nlohmann::json curve = nlohmann::json::array();
-    for (const auto& [d, e] : result.offset.curve) curve.push_back({d, e});
-    o["curve_offset_s_explained"] = curve;
-  }
-  j["time_offset"] = o;
-  j["rotation_fit_pairs"] = fitted;
-  j["rms_rotation_before_rad_per_s"] = result.rms_rotation_before_rad_per_s;
-  j["rms_rotation_after_rad_per_s"] = result.rms_rotation_after_rad_per_s;
-  j["rotation_reduction_factor"] = NumberOrNull(result.rotation_reduction_factor);
-  j["turning_pairs"] = result.turning_pairs;
+  j["time_offset"] = OffsetJson(r.offset);
+  j["stabilisation"] = r.stabilisation.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(r.stabilisation);
+  j["derotation"] = r.derotation;
+  j["rotation_fit_pairs"] = std::count_if(r.steps.begin(), r.steps.end(), [](const VideoStep& s) { return s.fit_ok; });
+  j["rms_rotation_before_rad_per_s"] = r.rms_rotation_before_rad_per_s;
+  j["rms_rotation_after_rad_per_s"] = r.rms_rotation_after_rad_per_s;
+  j["rotation_reduction_factor"] = NumberOrNull(r.rotation_reduction_factor);
+  j["turning_pairs"] = r.turning_pairs;
   j["turning_threshold_rad_per_s"] = kTurnRate_rad_per_s;
-  j["turning_rms_rotation_before_rad_per_s"] = result.turning_rms_before_rad_per_s;
-  j["turning_rms_rotation_after_rad_per_s"] = result.turning_rms_after_rad_per_s;
-  j["turning_reduction_factor"] = NumberOrNull(result.turning_reduction_factor);
-  j["flow_to_gyro_scale"] = NumberOrNull(result.flow_to_gyro_scale);
-  j["mean_q"] = mean_q;
-  j["mean_valid_fraction"] = mean_valid;
-  j["wall_time_s"] = result.wall_time_s;
-  j["flow_time_s"] = result.flow_time_s;
-  j["pairs_per_s"] = result.frames_per_s;
+  j["turning_rms_rotation_before_rad_per_s"] = r.turning_rms_before_rad_per_s;
+  j["turning_rms_rotation_after_rad_per_s"] = r.turning_rms_after_rad_per_s;
+  j["turning_reduction_factor"] = NumberOrNull(r.turning_reduction_factor);
+  j["flow_to_gyro_scale"] = NumberOrNull(r.flow_to_gyro_scale);
+  j["gyro_rotation_rms_rad_per_s"] = r.gyro_rotation_rms_rad_per_s;
+  j["pairs_with_flow_fraction"] = static_cast<double>(r.pairs_with_flow) / n;
+  j["mean_q"] = mean_q / n;
+  j["mean_valid_fraction"] = mean_valid / n;
+  j["warnings"] = r.warnings;
+  j["wall_time_s"] = r.wall_time_s;
+  j["flow_time_s"] = r.flow_time_s;
+  j["pairs_per_s"] = r.frames_per_s;
   j["overlay"] = config.overlay;
   WriteFileAtomic(out.Path("summary.json"), j.dump(2) + "\n");
+}
+
+}  // namespace
+
+std::string PickCamera(const std::string& model, const std::string& firmware, bool stabilised, int width,
+                       int height, std::string* why) {
+  const std::string m = Lower(model);
+  std::string file;
+  if (m.find("max") != std::string::npos && width == 848 && height == 480) {
+    file = stabilised ? "gopro_max_wide_hs_848x480.yaml" : "gopro_max_wide_noeis_848x480.yaml";
+    *why = fmt::format("{} at 848x480, {}", model, stabilised ? "stabilised (HyperSmooth)" : "not stabilised");
+  } else if ((firmware.rfind("HD5", 0) == 0 || m.find("hero5") != std::string::npos ||
+              (m == "camera" && firmware.empty())) &&
+             width == 854 && height == 480) {
+    // A remuxed HERO5 clip loses its FIRM box; its device is then only "Camera".
+    file = "gopro_hero5_black_wide_854x480.yaml";
+    *why = fmt::format("GoPro HERO5 Black ({}) at 854x480",
+                       firmware.empty() ? "device '" + model + "', no firmware box" : "firmware " + firmware);
+  } else {
+    throw std::invalid_argument(fmt::format(
+        "--camera auto: no shipped camera for '{}' (firmware '{}') at {}x{}; pass --camera SPEC", model,
+        firmware, width, height));
+  }
+  return "kb:" + DataDir() + "/cameras/" + file;
+}
+
+VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
+  const auto t_start = std::chrono::steady_clock::now();
+  CheckOptions(config);
+  VideoInputs in = ResolveGyro(config);
+  VideoReader reader(config.video);
+  ResolveCamera(config, reader, &in);
+  const vision::CameraRig rig{vision::CameraModel::Parse(in.camera), config.R_BC};
+  if (reader.width() != rig.model.width() || reader.height() != rig.model.height()) {
+    throw std::invalid_argument(fmt::format("--camera '{}' is {}x{} but the video '{}' is {}x{}", in.camera,
+                                            rig.model.width(), rig.model.height(), config.video, reader.width(),
+                                            reader.height()));
+  }
+  VideoResult result;
+  result.camera = in.camera;
+  result.width = rig.model.width();
+  result.height = rig.model.height();
+  result.fps = reader.fps();
+  CheckCoverage(config, reader, in.raw_gyro->Mapped(in.axes), &in, &result.warnings);
+  const vision::CircleResampler resampler(rig, config.circle);
+  const std::vector<int> taps = TapPixels(resampler, config.circle.bearings);
+  vision::CameraFlow camera_flow(rig.model, vision::MakeFlowEstimator(config.flow_method, {config.flow_threads}),
+                                 config.camera_flow);
+  const std::vector<cv::Point> arrows = OverlayArrowGrid(rig.model, camera_flow.camera_mask());
+  const FlowPass pass = ComputeFlow(config, in, rig.model, camera_flow, reader, taps, arrows, &result);
+  result.span_begin_s = pass.records.front().t0_s;
+  result.span_end_s = pass.records.back().t1_s;
+
+  vision::GyroAxisMap axes = in.axes;
+  std::vector<std::pair<std::string, double>> candidates;
+  SolveAxesAndOffset(config, in, pass.problem, &axes, &result, &candidates);
+  result.gyro_axes = axes.spec;
+  const vision::GyroLog gyro = in.raw_gyro->Mapped(axes);
+  result.flow_to_gyro_scale = FlowToGyroScale(pass.problem, gyro, result.offset.offset_s);
+  result.gyro_rotation_rms_rad_per_s = GyroRotationRms(pass.problem, gyro, result.offset.offset_s);
+  result.stabilisation = DetectStabilisation(in, result);
+  const bool vision_derotation = config.derotation == Derotation::kVision ||
+                                 (config.derotation == Derotation::kAuto && !result.stabilisation.empty());
+  result.derotation = vision_derotation ? "vision" : "gyro";
+
+  RotationStats stats;
+  ControlPass(config, rig, resampler, gyro, pass, taps, arrows, vision_derotation, out, &result, &stats);
+  Summarise(stats, vision_derotation, &result);
+  Warn(result, &result.warnings);
+  WriteCommandsCsv(result, out);
+  WriteTimeSeries(config, rig, result, out);
+  result.wall_time_s = SecondsSince(t_start);
+  result.frames_per_s = static_cast<double>(pass.records.size()) / result.wall_time_s;
+  WriteSummary(config, in, gyro, result, candidates, out);
   return result;
 }
 

@@ -21,6 +21,8 @@
 #include "apps/loop/outputs.h"
 #include "control/wall_follower_2d.h"
 #include "vision/gyro_log.h"
+#include "vision/rotation_fit.h"
+#include "vision/time_offset.h"
 #include "vision/panorama.h"
 #include "vision/resampling.h"
 
@@ -34,12 +36,33 @@ namespace wallflow::loop {
 /// by that clip (docs/video.md).
 inline constexpr const char* kGoProHero5GyroAxes = "z,x,y";
 
+/// How the flow is derotated.
+enum class Derotation {
+  kGyro,    ///< With the gyro's rate at the offset.
+  kVision,  ///< With the rotation fitted to the pair's own flow (RotationFit), the gyro where no fit.
+  kAuto,    ///< kVision when stabilisation is detected (VideoResult::stabilisation), else kGyro.
+};
+
+/// Trust thresholds: below these summary.json flags the run and stderr warns.
+inline constexpr double kMinExplainedFraction = 0.5;
+inline constexpr double kMinFlowPairFraction = 0.5;
+/// The flow-based stabilisation test needs this much gyro rotation (RMS, rad/s).
+inline constexpr double kMinStabilisedGyroRotation_rad_per_s = 0.1;
+
 struct VideoConfig {
   std::string video;   ///< Video file (anything FFmpeg reads).
-  std::string camera;  ///< Camera spec; its size must be the video's.
+  /// Camera spec (its size must be the video's), or "auto": a shipped
+  /// calibration (data/cameras/) picked by the telemetry's camera model, the
+  /// video's size and the stabilisation the file reports (PickCamera).
+  std::string camera = "auto";
   Eigen::Matrix3d R_BC = Eigen::Matrix3d::Identity();
-  std::string gyro;    ///< Gyro CSV (vision::GyroLog::ReadCsv).
-  std::string gyro_axes = kGoProHero5GyroAxes;  ///< vision::GyroAxisMap::Parse.
+  /// Gyro CSV (vision::GyroLog::ReadCsv), or "auto": the GYRO stream of the
+  /// video's own GPMF track (apps/io/telemetry.h).
+  std::string gyro = "auto";
+  /// vision::GyroAxisMap::Parse, "auto" (search the 24 maps), or empty: from
+  /// the telemetry's ORIN/STNM for embedded gyro, kGoProHero5GyroAxes for a CSV.
+  std::string gyro_axes;
+  Derotation derotation = Derotation::kAuto;
   /// Log time minus video time (s); nullopt: estimate it (EstimateTimeOffset).
   std::optional<double> time_offset_s;
   /// Auto offset: search offsets within +-offset_search_s of offset_center_s,
@@ -58,60 +81,14 @@ struct VideoConfig {
   bool progress = true;         ///< Progress bar (on a terminal only).
 };
 
-/// A frame pair's least-squares rotation fit, with the translation's
-/// direction eliminated. For a rigid scene and a body turning at w and moving
-/// along v (C frame), a world point seen along unit ray r0 at the first frame
-/// is seen along r1 with d = r1 - r0 ~ dt (r0 x w) + u, where the translational
-/// part u lies in the plane of r0 and v whatever the depth. So across that
-/// plane, along n = unit(r0 x v), only rotation moves the point:
-/// n . d = dt (n x r0) . w. Over the grid's samples, with v fitted too
-/// (alternating), J(w) = sum (n . d - dt (n x r0) . w)^2 = c - 2 b.w + w'Hw
-/// (rad^2): w_fit = H^-1 b is the rotation the flow shows, J(0) = c the flow
-/// energy only a rotation can explain, and J(w_gyro) / c what the gyro leaves
-/// unexplained. Samples more than 3 median residuals off (moving objects, flow
-/// errors) are dropped and the fit repeated. Linearised in w dt (second-order
-/// terms ~ (w dt)^2, 3e-4 rad at 0.5 rad/s and 30 fps).
-struct RotationFit {
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();
-  double c = 0.0;
-  std::size_t samples = 0;
-  Eigen::Vector3d w_fit_C = Eigen::Vector3d::Zero();  ///< rad/s; zero if too few samples.
-  Eigen::Vector3d v_dir_C = Eigen::Vector3d::UnitX();  ///< Fitted translation direction (unit, sign arbitrary).
-  bool ok = false;                                    ///< At least 50 samples and H invertible.
-  double J(const Eigen::Vector3d& w_C) const { return c - 2.0 * b.dot(w_C) + w_C.dot(H * w_C); }
-};
-
-/// Fits the rotation of one frame pair from its pixel flow (grid step step_px).
-RotationFit FitRotation(const vision::CameraModel& camera, const vision::PixelFlow& flow, double dt_s,
-                        int step_px);
-
-/// The frame times and per-pair rotation fits the offset estimate works from.
-struct OffsetProblem {
-  std::vector<double> t0_s, t1_s;  ///< Video times of each pair.
-  std::vector<RotationFit> fits;
-};
-
-/// Result of the offset search.
-struct OffsetFit {
-  double offset_s = 0.0;
-  bool estimated = false;
-  /// 1 - sum_k J_k(w_gyro) / sum_k J_k(0) at the offset: the fraction of the
-  /// measured flow (squared, over fitted samples) the gyro's rotation explains.
-  double explained_fraction = 0.0;
-  double explained_fraction_zero_offset = 0.0;  ///< The same at offset 0 (NaN if not covered).
-  double search_lo_s = 0.0, search_hi_s = 0.0;
-  std::vector<std::pair<double, double>> curve;  ///< (offset_s, explained_fraction), coarse grid.
-};
-
-/// Maximises the agreement of the gyro (rates mapped into C) with the
-/// measured rotations: minimises sum_k J_k(MeanRate(t0_k + d, t1_k + d)) over
-/// offsets d in [center - half, center + half] where the log covers every
-/// pair, on a 5 ms grid, then refines on 0.2 ms around the best. Throws
-/// std::runtime_error naming the gyro file if no offset in the range covers
-/// the video, std::invalid_argument if no pair has a rotation fit.
-OffsetFit EstimateTimeOffset(const OffsetProblem& problem, const vision::GyroLog& gyro_C,
-                             double center_s, double half_range_s);
+/// The shipped camera spec ("kb:DATA/cameras/FILE.yaml") for a GoPro clip:
+/// HERO5 Black Wide at 854x480 (firmware "HD5..." or model "HERO5"); MAX Wide
+/// in HERO mode at 848x480, its HyperSmooth calibration when stabilised is
+/// true. why receives the reason. Throws std::invalid_argument naming the
+/// model and size when none fits. DATA is $WALLFLOW_DATA_DIR, else the
+/// source tree's data/.
+std::string PickCamera(const std::string& model, const std::string& firmware, bool stabilised, int width,
+                       int height, std::string* why);
 
 /// What one frame pair gave.
 struct VideoStep {
@@ -130,7 +107,16 @@ inline constexpr double kTurnRate_rad_per_s = 0.2;
 
 struct VideoResult {
   std::vector<VideoStep> steps;
-  OffsetFit offset;
+  vision::OffsetFit offset;
+  std::string camera;       ///< The camera spec used.
+  std::string gyro_axes;    ///< The axis map used.
+  std::string derotation;   ///< "gyro" or "vision".
+  /// Why stabilisation was detected ("telemetry EISE", "flow"), empty if not.
+  std::string stabilisation;
+  /// Video time span processed (the gyro log may cover less than the clip).
+  double span_begin_s = 0.0, span_end_s = 0.0;
+  std::size_t pairs_with_flow = 0;  ///< Pairs whose command had flow.
+  std::vector<std::string> warnings;  ///< One line each; also in summary.json.
   int width = 0, height = 0;
   double fps = 0.0;
   std::int64_t frames = 0;
@@ -138,6 +124,7 @@ struct VideoResult {
   /// how much derotation with the gyro reduced the rotational part of the flow.
   double rms_rotation_before_rad_per_s = 0.0, rms_rotation_after_rad_per_s = 0.0;
   double rotation_reduction_factor = 0.0;
+  /// Not measurable (NaN) with derotation "vision": the residual is then zero by construction.
   /// The same over the pairs where the gyro reads more than kTurnRate_rad_per_s.
   std::size_t turning_pairs = 0;
   double turning_rms_before_rad_per_s = 0.0, turning_rms_after_rad_per_s = 0.0;
@@ -146,6 +133,7 @@ struct VideoResult {
   /// than the gyro. 1 when the camera model's angular scale is right; a focal
   /// length too long by x % shows as s ~ 1 - x/100 (near the optical axis).
   double flow_to_gyro_scale = 0.0;
+  double gyro_rotation_rms_rad_per_s = 0.0;  ///< RMS of the gyro's rate over pairs with a fit.
   double wall_time_s = 0.0, flow_time_s = 0.0;
   double frames_per_s = 0.0;  ///< Frame pairs processed per second of wall time.
 };

@@ -4,9 +4,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "apps/loop/video_reader.h"
+#include "apps/loop/video_run.h"
+#include "vision/camera_model.h"
 #include "cli_harness.h"
 
 namespace wallflow::testing {
@@ -75,6 +80,80 @@ TEST_F(VideoCli, BadOptions) {
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--time-offset soon"), {"--time-offset"});
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--bearings 10"), {"--bearings"});
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--flow nosuch"), {"nosuch"});
+}
+
+
+TEST_F(VideoCli, EmbeddedTelemetryCameraAndAxesByDefault) {
+  // No --camera, --gyro or --gyro-axes: the MAX clip's own GPMF track and settings choose.
+  const std::string out = Out("run");
+  const auto r = Run("video --video '" + kSrc + "/data/gopro/max-heromode.mp4' --time-offset 0 --max-frames 6 "
+                     "--no-overlay --out '" + out + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(Slurp(out + "/summary.json"));
+  EXPECT_THAT(j["camera"].get<std::string>(), HasSubstr("gopro_max_wide_hs_848x480.yaml"));
+  EXPECT_THAT(j["gyro"].get<std::string>(), HasSubstr("embedded GPMF GYRO"));
+  EXPECT_EQ(j["gyro_axes"], "y,-z,-x");  // ORIN "XzY".
+  EXPECT_THAT(j["stabilisation"].get<std::string>(), HasSubstr("EISE"));
+  EXPECT_EQ(j["derotation"], "vision");
+  // The stabilisation is a trust warning: on stderr, and --strict fails on it.
+  EXPECT_THAT(r.err, HasSubstr("warning: stabilised footage detected"));
+  const auto strict = Run("video --video '" + kSrc + "/data/gopro/max-heromode.mp4' --time-offset 0 "
+                          "--max-frames 4 --no-overlay --strict --out '" + Out("strict") + "'");
+  EXPECT_NE(strict.exit_code, 0);
+  EXPECT_THAT(strict.err, HasSubstr("--strict"));
+}
+
+TEST_F(VideoCli, AShortGyroLogProcessesTheCoveredSpanAndSaysSo) {
+  // karma's reference gyro up to 2 s only.
+  std::istringstream in(Slurp(kGyro));
+  std::string line, csv;
+  while (std::getline(in, line)) {
+    if (std::isdigit(static_cast<unsigned char>(line[0])) && std::stod(line) > 2.0) break;
+    csv += line + "\n";
+  }
+  const std::string g = Write("two_seconds.csv", csv);
+  const std::string out = Out("run");
+  const auto r = Run(Args(kVideo, kCamera, g, "--time-offset 0.5 --max-frames 60 --no-overlay --out '" + out + "'"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("covers only video 0.000 .. 1.49"));
+  const auto j = nlohmann::json::parse(Slurp(out + "/summary.json"));
+  EXPECT_GE(j["span_s"][0].get<double>(), 0.0);
+  EXPECT_LE(j["span_s"][1].get<double>(), 1.5 + 1e-9);
+  EXPECT_GT(j["pairs"].get<int>(), 35);  // ~1.5 s at 29.97 fps.
+}
+
+TEST_F(VideoCli, NoTelemetryAndAutoGyroSaysToPassGyro) {
+  const std::string v = Out("video_only.mp4");
+  ASSERT_EQ(std::system(("ffmpeg -v error -y -i '" + kVideo + "' -map 0:v -c copy -frames:v 5 '" + v +
+                         "' > /dev/null 2>&1").c_str()), 0);
+  ExpectFailure("video --video '" + v + "' --camera '" + kCamera + "'", {"video_only.mp4", "pass --gyro FILE"});
+  ExpectFailure("video --video '" + v + "' --gyro '" + kGyro + "'", {"--camera auto", "pass --camera SPEC"});
+}
+
+TEST(PickCamera, ShippedCalibrationsByModelSizeAndStabilisation) {
+  std::string why;
+  const std::string hs = loop::PickCamera("GoPro Max", "H19.03.01.30.00", true, 848, 480, &why);
+  EXPECT_THAT(hs, HasSubstr("gopro_max_wide_hs_848x480.yaml"));
+  EXPECT_THAT(loop::PickCamera("GoPro Max", "", false, 848, 480, &why), HasSubstr("gopro_max_wide_noeis_848x480"));
+  const std::string h5 = loop::PickCamera("Camera", "HD5.02.02.00.00", false, 854, 480, &why);
+  EXPECT_THAT(h5, HasSubstr("gopro_hero5_black_wide_854x480.yaml"));
+  EXPECT_THROW(loop::PickCamera("GoPro Max", "", true, 1920, 1080, &why), std::invalid_argument);
+  EXPECT_THROW(loop::PickCamera("Camera", "HD5.02", false, 848, 480, &why), std::invalid_argument);
+  EXPECT_THROW(loop::PickCamera("GoPro Hero9", "H20.01", false, 854, 480, &why), std::invalid_argument);
+  // The files are the published calibrations scaled by the width ratio: the MAX HyperSmooth
+  // profile's fx 834.7142 px at 1920 wide is 368.665 px at 848; HERO5's 1755.1526 at 3840 is 390.339 at 854.
+  const vision::CameraModel max = vision::CameraModel::Parse(hs);
+  EXPECT_EQ(max.width(), 848);
+  EXPECT_EQ(max.height(), 480);
+  const vision::CameraModel hero5 = vision::CameraModel::Parse(h5);
+  // A ray 10 degrees off axis horizontally lands ~ f theta_d(theta) from the principal point.
+  const auto p = hero5.RayToPixel(Eigen::Vector3d(std::cos(0.1745329), -std::sin(0.1745329), 0.0));
+  ASSERT_TRUE(p.has_value());
+  const double th = 0.1745329, k1 = 0.042618654308968426, k2 = 0.03617019320982031, k3 = -0.03379912444944031,
+               k4 = 0.012477433401766096;
+  const double r = 1755.1525825593744 * 854.0 / 3840.0 *
+                   th * (1 + k1 * th * th + k2 * std::pow(th, 4) + k3 * std::pow(th, 6) + k4 * std::pow(th, 8));
+  EXPECT_NEAR(p->x() - 1926.4584812102041 * 854.0 / 3840.0, r, 1e-3);
 }
 
 }  // namespace
