@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "apps/loop/video_reader.h"
-#include "apps/loop/video_run.h"
+#include "apps/io/video_reader.h"
+#include "apps/run/video_run.h"
 #include "vision/camera_model.h"
 #include "cli_harness.h"
 
