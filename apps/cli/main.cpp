@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   wallflow::apps::AddVideoCommand(app);
   wallflow::apps::AddBenchCommand(app);
   wallflow::apps::AddTelemetryCommand(app);
+  wallflow::apps::AddWorldsCommand(app);
 
   try {
     std::vector<std::string> args(argv + 1, argv + argc);
