@@ -4,6 +4,7 @@
 // GpmfError, NoTelemetryError); anything else (a crash, a sanitizer report,
 // another exception type, a hang, unbounded memory) is a bug. Seeds:
 // tests/fuzz/corpus/gpmf/ (README.md there says how they were cut).
+// fuzz-link: wallflow::io
 #include <cstddef>
 #include <cstdint>
 #include <span>
