@@ -23,6 +23,9 @@ file(GLOB run_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp)
 wallflow_library(run SOURCES ${run_sources}
   PUBLIC_DEPS wallflow::sim wallflow::io nlohmann_json::nlohmann_json fmt::fmt yaml-cpp
   PRIVATE_DEPS TBB::tbb)
+# `wallflow video --camera auto` finds the shipped calibrations here
+# (apps/run/video_run.h: PickCamera; $WALLFLOW_DATA_DIR overrides).
+target_compile_definitions(wallflow_run PRIVATE WALLFLOW_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 list(FILTER cli_sources EXCLUDE REGEX "/(main|cmd_[a-z0-9_]+)\\.cpp$")
