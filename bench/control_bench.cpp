@@ -1,4 +1,4 @@
-// Google Benchmark of the 2D controller: one WallFollower2D::Update at the paper's
+// Google Benchmark of the 2D controller: one WallLaw2D::Update at the paper's
 // 80 bearings (full flow, and with a textureless gap that forces the Section 3
 // form), for each singular-angle treatment and the switching mode.
 #include <benchmark/benchmark.h>
@@ -9,7 +9,7 @@
 
 #include "control/qcurve.h"
 #include "control/single_wall.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 
 namespace {
 
@@ -30,10 +30,10 @@ CircleFlow NoisyFlow(std::size_t n, bool gap) {
 }
 
 void BM_Update(benchmark::State& state) {
-  WallFollower2DParams p;
+  WallLaw2DParams p;
   p.side = state.range(1) ? WallSide::kAuto : WallSide::kLeft;
   p.derivative_form = static_cast<DerivativeForm>(state.range(2));
-  const WallFollower2D wf(p);
+  const WallLaw2D wf(p);
   const CircleFlow f = NoisyFlow(80, state.range(0) != 0);
   for (auto _ : state) {
     Command2D c = wf.Update(f);

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "control/circle_flow.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 
 namespace wallflow::control {
 

@@ -17,6 +17,7 @@ namespace {
 struct SenseArgs {
   std::string config, world = "corner_room", pose, velocity, angular_velocity, sensor = "ideal",
                       bearings = "80", flow_noise, flow_noise_rel, seed = "1", side = "auto",
+                      preset = "auto",
                       distance, out, camera, flow, dt = "0.05", gyro;
   std::vector<std::string> frames;
   bool world_given = false;
@@ -84,15 +85,16 @@ void Run(const SenseArgs& a) {
     throw std::invalid_argument("--seed: expected a non-negative integer (got '" + a.seed + "')");
   }
   c.seed = static_cast<std::uint64_t>(seed);
-  c.follower.side = loop::ParseWallSide(a.side, "--side");
+  c.law.side = loop::ParseWallSide(a.side, "--side");
+  c.preset = a.preset;
   if (a.distance.empty()) {
-    c.follower.distance_control = false;
+    c.law.distance_control = false;
   } else {
     const double d = loop::ParseFinite(a.distance, "--distance");
     if (!(d > 0)) throw std::invalid_argument("--distance: must be > 0 (got '" + a.distance + "')");
-    c.follower.distance_control = true;
-    c.follower.mu_ref_per_s = std::abs(c.speed_m_per_s) / d;
-    if (!(c.follower.mu_ref_per_s > 0)) {
+    c.law.distance_control = true;
+    c.law.mu_ref_per_s = std::abs(c.speed_m_per_s) / d;
+    if (!(c.law.mu_ref_per_s > 0)) {
       throw std::invalid_argument("--distance needs a non-zero --velocity");
     }
   }
@@ -157,6 +159,10 @@ void AddSenseCommand(CLI::App& app) {
   sub->add_option("--flow-noise-rel", a->flow_noise_rel, "Noise sigma as a fraction of mean |flow|");
   sub->add_option("--seed", a->seed, "Seed of the noise")->capture_default_str();
   sub->add_option("--side", a->side, "left, right or auto")->capture_default_str();
+  sub->add_option("--preset", a->preset,
+                  "The controller (as in wallflow sim): paper, robust, or auto (robust for "
+                  "--sensor rendered and --frames, paper for ideal); one step, no believed wall yet")
+      ->capture_default_str();
   sub->add_option("--distance", a->distance,
                   "Desired wall distance (m): enables distance regulation in theta_r");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");

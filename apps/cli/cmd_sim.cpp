@@ -1,6 +1,7 @@
 // `wallflow sim`: the 2D closed loop on the rendered or the ideal sensor.
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "apps/cli/cmd_sim3d.h"
@@ -22,9 +23,10 @@ struct SimArgs {
                       max_yaw_rate = "0", camera = "cylinder:360x48:60",
                       flow = "dis-fast", flow_threads = "1", image_noise = "0",
                       gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on",
-                      antipode = "auto", hold_coverage = "0", mu_drop = "auto",
-                      far_fit = "auto", no_data = "auto", side_hold_coverage = "auto",
-                      belief_coverage = "auto", belief_filter = "auto";
+                      preset = "auto";
+  // Expert overrides of the preset; empty: the preset's value.
+  std::string antipode_policy, limit_mu_drop, lambda_on_regulated_mu, far_fit_ratio,
+      side_hold_coverage, no_data, belief_filter, belief_min_coverage;
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -43,6 +45,33 @@ std::uint64_t ParseCount(const std::string& text, const char* option, bool allow
                                 text + "')");
   }
   return static_cast<std::uint64_t>(v);
+}
+
+std::optional<bool> ParseOnOff(const std::string& text, const char* option) {
+  if (text.empty()) return std::nullopt;
+  if (text == "on") return true;
+  if (text == "off") return false;
+  throw std::invalid_argument(std::string(option) + ": expected on or off, got '" + text + "'");
+}
+
+std::optional<double> ParseOptional(const std::string& text, const char* option) {
+  if (text.empty()) return std::nullopt;
+  return loop::ParseFinite(text, option);
+}
+
+/// The expert overrides of the controller's preset (loop::SimConfig), each option
+/// named as its field.
+void SetControllerOverrides(const SimArgs& a, loop::SimConfig* c) {
+  if (!a.antipode_policy.empty()) {
+    c->antipode_policy = loop::ParseAntipodePolicy(a.antipode_policy, "--antipode-policy");
+  }
+  c->limit_mu_drop = ParseOnOff(a.limit_mu_drop, "--limit-mu-drop");
+  c->lambda_on_regulated_mu = ParseOnOff(a.lambda_on_regulated_mu, "--lambda-on-regulated-mu");
+  c->far_fit_ratio = ParseOptional(a.far_fit_ratio, "--far-fit-ratio");
+  c->side_hold_coverage = ParseOptional(a.side_hold_coverage, "--side-hold-coverage");
+  if (!a.no_data.empty()) c->no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
+  c->belief_filter = ParseOnOff(a.belief_filter, "--belief-filter");
+  c->belief_min_coverage = ParseOptional(a.belief_min_coverage, "--belief-min-coverage");
 }
 
 void Run(const SimArgs& a) {
@@ -89,28 +118,8 @@ void Run(const SimArgs& a) {
     throw std::invalid_argument("--missing-flow: expected on or off, got '" + a.missing_flow + "'");
   }
 
-  c.antipode = a.antipode;
-  c.hold_coverage = loop::ParseFinite(a.hold_coverage, "--hold-coverage");
-  if (a.mu_drop != "auto" && a.mu_drop != "limit" && a.mu_drop != "free" &&
-      a.mu_drop != "limit-lambda") {
-    throw std::invalid_argument("--mu-drop: expected auto, limit, limit-lambda or free, got '" +
-                                a.mu_drop + "'");
-  }
-  c.limit_mu_drop = a.mu_drop != "free";
-  if (a.mu_drop != "auto") c.lambda_on_regulated_mu = a.mu_drop == "limit-lambda";
-  if (a.far_fit != "auto") c.far_fit_ratio = loop::ParseFinite(a.far_fit, "--far-fit");
-  if (a.no_data != "auto") c.no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
-  if (a.side_hold_coverage != "auto") {
-    c.side_hold_coverage = loop::ParseFinite(a.side_hold_coverage, "--side-hold-coverage");
-  }
-  if (a.belief_coverage != "auto") {
-    c.belief_min_coverage = loop::ParseFinite(a.belief_coverage, "--belief-coverage");
-  }
-  if (a.belief_filter != "auto" && a.belief_filter != "on" && a.belief_filter != "off") {
-    throw std::invalid_argument("--belief-filter: expected auto, on or off, got '" +
-                                a.belief_filter + "'");
-  }
-  if (a.belief_filter != "auto") c.belief_filter = a.belief_filter == "on";
+  c.preset = a.preset;
+  SetControllerOverrides(a, &c);
 
   loop::SimRunOptions o;
   o.log_every = static_cast<std::int64_t>(ParseCount(a.log_every, "--log-every", false));
@@ -205,47 +214,44 @@ void AddSimCommand(CLI::App& app) {
                   "Rendered sensor: constant gyro bias, Z or X,Y,Z (rad/s, body frame)")
       ->capture_default_str();
   sub->add_option("--missing-flow", a->missing_flow,
-                  "on: mask samples without flow (Section 3 controller); off: feed them as zero flow")
+                  "on: mask samples without flow (the Section 3 form and the preset's missing-flow "
+                  "policy); off: feed them as zero flow, the policy off (kept to show what the mask "
+                  "is worth: docs/closed-loop.md)")
       ->capture_default_str();
-  sub->add_option("--antipode", a->antipode,
-                  "kappa with one member of a pair unmeasured: auto, both, one-sided, believed "
-                  "(docs/closed-loop.md)")
+  sub->add_option("--preset", a->preset,
+                  "The controller: paper (the paper's law, straight on without data, the last fit "
+                  "as the believed wall, the kinematic mu floor), robust (the missing-flow policy "
+                  "and the filtered belief for camera flow), auto (paper for --sensor ideal, robust "
+                  "for rendered). docs/closed-loop.md")
       ->capture_default_str();
-  sub->add_option("--hold-coverage", a->hold_coverage,
-                  "With --missing-flow on: below this single-wall fit coverage the controller "
-                  "steers on its believed wall (0: never)")
-      ->capture_default_str();
-  sub->add_option("--mu-drop", a->mu_drop,
-                  "With --missing-flow on: limit (distance regulation on mu bounded by d' <= d + v dt), "
-                  "limit-lambda (lambda normalised by it too), free, or auto (rendered: "
-                  "limit-lambda, ideal: limit)")
-      ->capture_default_str();
-  sub->add_option("--far-fit", a->far_fit,
-                  "With --missing-flow on: a fit whose mu is below this times the kinematic floor "
-                  "is of a farther wall: keep the believed side and belief (0: off; auto: 0.7 "
-                  "rendered, 0 ideal)")
-      ->capture_default_str();
-  sub->add_option("--no-data", a->no_data,
-                  "With --missing-flow on and no usable sample: straight (q = 0), fit (q from "
-                  "the single-wall fit of the valid samples), belief (steer on the believed wall), away "
-                  "(blind, never turn toward the believed wall: its law where that turns away, "
-                  "else q = 0), or auto (rendered: belief, ideal: straight)")
-      ->capture_default_str();
+  // Expert overrides, named as the fields of control::MissingFlowPolicy2DParams and
+  // control::WallEstimator2DParams; each kept because a preset uses it.
+  const char* expert = "Expert override of the preset (docs/closed-loop.md): ";
+  sub->add_option("--antipode-policy", a->antipode_policy,
+                  std::string(expert) + "kappa with one ray of a pair unmeasured: both (drop the "
+                  "pair; paper) or believed (keep the measured half unless the missing ray lies on "
+                  "the believed wall; robust)");
+  sub->add_option("--limit-mu-drop", a->limit_mu_drop,
+                  std::string(expert) + "on: distance regulation on max(mu, the kinematic floor "
+                  "mu / (1 + mu dt)) (both presets), off: on the measured mu");
+  sub->add_option("--lambda-on-regulated-mu", a->lambda_on_regulated_mu,
+                  std::string(expert) + "on: eq (3) normalised by that bounded mu too (robust), "
+                  "off (paper)");
+  sub->add_option("--far-fit-ratio", a->far_fit_ratio,
+                  std::string(expert) + "a fit whose mu is below this times the kinematic floor is "
+                  "of a farther wall: keep the believed side and belief (robust 0.7, paper 0 = off)");
   sub->add_option("--side-hold-coverage", a->side_hold_coverage,
-                  "With --missing-flow on: below this fit coverage the left/right switch keeps "
-                  "the believed side (0: off; auto: 0.3 rendered, 0 ideal)")
-      ->capture_default_str();
-  sub->add_option("--belief-coverage", a->belief_coverage,
-                  "With --missing-flow on: fits below this coverage do not replace the believed "
-                  "wall, which is dead-reckoned instead (0: every fit does; auto: 0.1 rendered, "
-                  "0 ideal)")
-      ->capture_default_str();
+                  std::string(expert) + "below this fit coverage the left/right switch keeps the "
+                  "believed side (robust 0.3, paper 0 = off)");
+  sub->add_option("--no-data", a->no_data,
+                  std::string(expert) + "with no usable sample: straight (q = 0; paper) or belief "
+                  "(the law on the believed wall; robust)");
   sub->add_option("--belief-filter", a->belief_filter,
-                  "With --missing-flow on: on averages the fits into the believed wall (a "
-                  "Kalman filter weighting each by its coverage, restarted on another wall), "
-                  "off keeps the last one, auto: on rendered, off ideal (docs/closed-loop.md, "
-                  "\"Fix 5\")")
-      ->capture_default_str();
+                  std::string(expert) + "on: the believed wall is a Kalman filter of the fits "
+                  "(robust), off: the last fit (paper)");
+  sub->add_option("--belief-min-coverage", a->belief_min_coverage,
+                  std::string(expert) + "fits below this coverage do not enter the believed wall "
+                  "(robust 0.1, paper 0)");
   sub->add_flag("--video", a->video,
                 "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");

@@ -14,7 +14,7 @@
 #include <opencv2/core.hpp>
 
 #include "control/circle_flow.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 #include "vision/camera_model.h"
 
 namespace wallflow::loop {

@@ -67,9 +67,7 @@ SenseResult SenseFrames(const SenseConfig& c) {
                                               rig.model.width(), rig.model.height()));
     }
   }
-  control::WallFollower2DParams fp = c.follower;
-  fp.antipode_policy = kRenderedSensorAntipodePolicy;
-  const control::WallFollower2D follower(fp);
+  control::WallController2D controller(control::PresetParams(ResolvePreset(c), c.law));
   const vision::CircleResampler resampler(rig, p.circle);
   vision::CameraFlow camera_flow(rig.model, std::move(estimator), p.camera_flow);
   SenseResult r;
@@ -83,7 +81,8 @@ SenseResult SenseFrames(const SenseConfig& c) {
   s.rms_fraction_vs_ideal = std::numeric_limits<double>::quiet_NaN();
   r.measurement.flow = control::CircleFlow(s.measured.size());
   std::fill(r.measurement.flow.valid.begin(), r.measurement.flow.valid.end(), 0);
-  r.command = follower.Update(s.measured);
+  r.command =
+      controller.Step(s.measured, c.gyro_w_WB_B.z(), std::abs(c.speed_m_per_s), c.dt_s).command;
   r.clearance_m = std::numeric_limits<double>::quiet_NaN();
   return r;
 }
@@ -184,6 +183,12 @@ double RmsFractionVsIdeal(const control::CircleFlow& measured, const control::Ci
   return std::sqrt(sq / n) / (abs_sum / n);
 }
 
+control::ControllerPreset ResolvePreset(const SenseConfig& c) {
+  if (c.preset != "auto") return control::ParseControllerPreset(c.preset, "--preset");
+  return c.sensor == "rendered" || !c.frames.empty() ? control::ControllerPreset::kRobust
+                                                     : control::ControllerPreset::kPaper;
+}
+
 Eigen::Matrix3d RotationFromYawPitchRoll(double yaw_rad, double pitch_rad, double roll_rad) {
   return (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
           Eigen::AngleAxisd(-pitch_rad, Eigen::Vector3d::UnitY()) *
@@ -211,9 +216,8 @@ SenseResult Sense(const SenseConfig& c) {
     throw std::invalid_argument(fmt::format("--velocity: must be finite, got {}", c.speed_m_per_s));
   }
   if (!c.w_WB_B.allFinite()) throw std::invalid_argument("--angular-velocity: values must be finite");
-  control::WallFollower2DParams fp = c.follower;
-  if (rendered) fp.antipode_policy = kRenderedSensorAntipodePolicy;
-  const control::WallFollower2D follower(fp);  // Validates its parameters.
+  // Validates its parameters and the preset.
+  control::WallController2D controller(control::PresetParams(ResolvePreset(c), c.law));
   const worlds::World world = worlds::LoadWorld(c.world);
   const render::Scene scene(world.meshes, world.materials);
   const render::IdealSensor2D sensor(scene, c.sensor_params);
@@ -239,9 +243,12 @@ SenseResult Sense(const SenseConfig& c) {
     s.frame1 = m.frame1.bgr;
     s.gyro_w_WB_B = m.gyro_w_WB_B;
     s.rms_fraction_vs_ideal = RmsFractionVsIdeal(s.measured, r.measurement.flow, &s.compared_bearings);
-    r.command = follower.Update(s.measured);
+    r.command = controller.Step(s.measured, s.gyro_w_WB_B.z(), std::abs(c.speed_m_per_s), c.dt_s)
+                    .command;
   } else {
-    r.command = follower.Update(r.measurement.flow);
+    r.command =
+        controller.Step(r.measurement.flow, c.w_WB_B.z(), std::abs(c.speed_m_per_s), c.dt_s)
+            .command;
   }
   r.clearance_m = scene.Clearance(c.p_WB);
   return r;
@@ -276,7 +283,6 @@ void WriteSenseOutputs(const SenseConfig& c, const SenseResult& r, const OutputD
     j["dt_s"] = c.dt_s;
     j["gyro_rad_per_s"] = {s.gyro_w_WB_B.x(), s.gyro_w_WB_B.y(), s.gyro_w_WB_B.z()};
     j["derotation"] = "gyro reading, through the camera model";
-    j["antipode_policy"] = "one-sided (kRenderedSensorAntipodePolicy)";
     if (!frames) {
       j["rms_fraction_vs_ideal"] = number_or_null(s.rms_fraction_vs_ideal);
       j["compared_bearings"] = s.compared_bearings;
@@ -285,6 +291,7 @@ void WriteSenseOutputs(const SenseConfig& c, const SenseResult& r, const OutputD
   } else {
     j["derotation"] = "exact (ideal sensor: rotational flow removed)";
   }
+  j["preset"] = control::ControllerPresetName(ResolvePreset(c));
   j["bearings"] = f.size();
   j["mu"] = k.mu_per_s;
   j["q"] = k.q;

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
 /// `wallflow sense` as a library: one measurement of the circle flow at a pose
-/// in a world, and what the wall follower makes of it.
+/// in a world, and what the wall controller makes of it.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -12,7 +12,7 @@
 #include "render/ideal_sensor.h"
 #include "apps/io/outputs.h"
 #include "apps/sim/rendered_sensor.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_controller_2d.h"
 #include "worlds/world.h"
 
 namespace wallflow::loop {
@@ -34,7 +34,11 @@ struct SenseConfig {
   std::vector<std::string> frames;
   Eigen::Vector3d gyro_w_WB_B{0, 0, 0};
   std::uint64_t seed = 1;
-  control::WallFollower2DParams follower;  ///< side, distance control, mu_r.
+  control::WallLaw2DParams law;  ///< side, distance control, mu_r.
+  /// The controller's preset: "paper", "robust" or "auto" (robust for the rendered
+  /// sensor and frames, paper for the ideal one). One step from a fresh state: no
+  /// believed wall yet.
+  std::string preset = "auto";
 };
 
 /// R_WB from yaw (about +Z_W), pitch (positive nose up) and roll (about +x_B, positive
@@ -53,6 +57,9 @@ struct RenderedSense {
   std::size_t compared_bearings = 0;      ///< Bearings valid in both.
 };
 
+/// The preset a sense config resolves to (SenseConfig::preset).
+control::ControllerPreset ResolvePreset(const SenseConfig& config);
+
 struct SenseResult {
   /// The ideal sensor's measurement (world mode; empty flow in frames mode).
   render::IdealMeasurement measurement;
@@ -63,10 +70,10 @@ struct SenseResult {
 };
 
 /// Throws std::invalid_argument on a bad config (non-finite values, unknown
-/// sensor, camera or flow method, image size not the camera's), std::runtime_error
-/// on a world or an image file that does not load. With frames, no world is loaded
-/// and the wall follower uses kRenderedSensorAntipodePolicy (as it does for
-/// sensor == "rendered"); the command is computed on the measured flow.
+/// sensor, preset, camera or flow method, image size not the camera's),
+/// std::runtime_error on a world or an image file that does not load. With frames, no
+/// world is loaded. The command is one step of the preset's WallController2D on the
+/// measured flow, with the yaw rate the derotation used.
 SenseResult Sense(const SenseConfig& config);
 
 /// RMS of (measured - ideal) over bearings valid in both, over the mean |ideal|

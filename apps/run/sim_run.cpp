@@ -45,24 +45,14 @@ nlohmann::ordered_json SimConfigJson(const SimConfig& c) {
   j["max_yaw_rate_rad_per_s"] = c.max_yaw_rate_rad_per_s;
   j["sensor"] = c.sensor;
   j["missing_flow"] = c.missing_flow;
-  j["antipode"] = c.antipode;
-  j["hold_coverage"] = c.hold_coverage;
-  // The controller's missing-flow reactions as resolved (auto made explicit).
-  const control::WallFollower2DParams p = FollowerParams(c);
-  j["limit_mu_drop"] = p.limit_mu_drop;
-  j["lambda_on_regulated_mu"] = p.lambda_on_regulated_mu;
-  j["far_fit_ratio"] = p.far_fit_ratio;
-  j["no_data"] = NoDataActionName(p.no_data);
-  j["side_hold_coverage"] = p.side_hold_coverage;
-  j["belief_min_coverage"] = p.belief_min_coverage;
-  j["belief_filter"] = p.belief_filter;
+  AddControllerJson(c, j);  // The controller as resolved (preset, overrides).
   if (c.sensor == "rendered") AddRenderedSensorJson(c, j);
   return j;
 }
 
 std::string TrajectoryHeader() {
   return "t,x,y,z,yaw,q,yaw_rate,mu,theta_r,cost,clearance,collision,valid_fraction,side,"
-         "usable_fraction,flow_available,theta_fit,fit_coverage,mu_true,theta_true,mu_regulation,held,guarded,"
+         "usable_fraction,flow_available,theta_fit,fit_coverage,mu_true,theta_true,mu_regulation,held,"
          "theta_belief,mu_belief\n";
 }
 
@@ -72,13 +62,13 @@ std::string TrajectoryRow(const StepRecord& r, const WallGeometry& wall, double 
   const double mu_true = wall.valid && speed_m_per_s > 0 ? speed_m_per_s / r.clearance_m : kNaN;
   return fmt::format(
       "{:.4f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{:.6g},{},"
-      "{:.6g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{:.6g},{:.6g}\n",
+      "{:.6g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.6g},{:.6g}\n",
       r.t_s, r.p_WB.x(), r.p_WB.y(), r.p_WB.z(), r.yaw_rad, c.q, c.yaw_rate_rad_per_s,
       c.mu_per_s, c.theta_ref_rad, c.cost, r.clearance_m, r.collision ? 1 : 0,
       r.valid_fraction, c.side == control::WallSide::kRight ? "right" : "left",
       c.usable_fraction, c.flow_available ? 1 : 0, c.fit.ok ? c.fit.theta_rad : kNaN,
       c.fit.coverage, mu_true, wall.valid ? wall.theta_rad : kNaN, c.mu_regulation_per_s,
-      c.held ? 1 : 0, c.guarded ? 1 : 0, r.belief.valid ? r.belief.theta_rad : kNaN,
+      c.held ? 1 : 0, r.belief.valid ? r.belief.theta_rad : kNaN,
       r.belief.valid ? r.belief.mu_per_s : kNaN);
 }
 

@@ -244,9 +244,7 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
     throw std::invalid_argument("--offset-search: must be finite and >= 0");
   }
   const vision::CameraRig rig{vision::CameraModel::Parse(config.camera), config.R_BC};
-  control::WallFollower2DParams fp = config.follower;
-  fp.antipode_policy = kRenderedSensorAntipodePolicy;
-  const control::WallFollower2D follower(fp);
+  control::WallController2D controller(control::PresetParams(config.preset, config.follower));
   const vision::CircleResampler resampler(rig, config.circle);
   const vision::GyroLog raw_gyro = vision::GyroLog::ReadCsv(config.gyro);
   vision::GyroLog gyro = raw_gyro.Mapped(axes);
@@ -417,7 +415,11 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
       const Eigen::Vector3d w_C = gyro.MeanRate(rec.t0_s + offset, rec.t1_s + offset);
       s.gyro_w_WB_B = rig.R_BC * w_C;
       const control::CircleFlow circle = resampler.Resample(sparse, s.dt_s, s.gyro_w_WB_B);
-      s.command = follower.Update(circle);
+      // The speed is not known from a clip; the estimator's dead reckoning of mu = v / d is
+      // the same for any v (d and the arc scale together), so a nominal 1 m/s stands in.
+      constexpr double kNominalSpeed_m_per_s = 1.0;
+      s.command =
+          controller.Step(circle, s.gyro_w_WB_B.z(), kNominalSpeed_m_per_s, s.dt_s).command;
       s.valid_fraction = circle.valid_fraction();
       const RotationFit& fit = problem.fits[k];
       s.fit_ok = fit.ok;

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "apps/io/outputs.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_controller_2d.h"
 #include "vision/gyro_log.h"
 #include "vision/panorama.h"
 #include "vision/resampling.h"
@@ -50,7 +50,10 @@ struct VideoConfig {
   int flow_threads = 1;
   vision::CameraFlowParams camera_flow;
   vision::CircleResamplerParams circle{80, 0.0, 1, 1, 0.75, 0.5};
-  control::WallFollower2DParams follower;  ///< Antipode policy: set by the run (one-sided).
+  control::WallLaw2DParams follower;  ///< The law's parameters (side, distance, gains).
+  /// The controller's preset (control/wall_controller_2d.h), stepped over the clip with
+  /// its wall estimator.
+  control::ControllerPreset preset = control::ControllerPreset::kRobust;
   /// Pixel step of the grid on which the rotation of each frame pair is fitted.
   int rotation_grid_px = 12;
   std::int64_t max_frames = 0;  ///< Process at most this many frames (0: all).

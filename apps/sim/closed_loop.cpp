@@ -126,22 +126,30 @@ class RenderedFlowSensor final : public FlowSensor2D {
 }  // namespace
 
 std::string NoDataActionName(control::NoDataAction action) {
-  switch (action) {
-    case control::NoDataAction::kStraight: return "straight";
-    case control::NoDataAction::kModelFit: return "fit";
-    case control::NoDataAction::kBelievedWall: return "belief";
-    case control::NoDataAction::kAwayFromBelief: return "away";
-  }
-  return "straight";
+  return action == control::NoDataAction::kBelievedWall ? "belief" : "straight";
 }
 
 control::NoDataAction ParseNoDataAction(const std::string& text, const std::string& option) {
   if (text == "straight") return control::NoDataAction::kStraight;
-  if (text == "fit") return control::NoDataAction::kModelFit;
   if (text == "belief") return control::NoDataAction::kBelievedWall;
-  if (text == "away") return control::NoDataAction::kAwayFromBelief;
   throw std::invalid_argument(
-      fmt::format("{}: expected straight, fit, belief or away, got '{}'", option, text));
+      fmt::format("{}: expected straight or belief, got '{}'", option, text));
+}
+
+std::string AntipodePolicyName(control::AntipodePolicy policy) {
+  switch (policy) {
+    case control::AntipodePolicy::kRequireBoth: return "both";
+    case control::AntipodePolicy::kOneSided: return "one-sided";
+    case control::AntipodePolicy::kBelievedWall: return "believed";
+  }
+  return "both";
+}
+
+control::AntipodePolicy ParseAntipodePolicy(const std::string& text, const std::string& option) {
+  if (text == "both") return control::AntipodePolicy::kRequireBoth;
+  if (text == "believed") return control::AntipodePolicy::kBelievedWall;
+  throw std::invalid_argument(
+      fmt::format("{}: expected both or believed, got '{}'", option, text));
 }
 
 std::string WallSideName(control::WallSide side) {
@@ -161,50 +169,59 @@ control::WallSide ParseWallSide(const std::string& text, const std::string& opti
       fmt::format("{}: expected left, right or auto, got '{}'", option, text));
 }
 
-control::AntipodePolicy ResolveAntipodePolicy(const SimConfig& c) {
-  if (c.antipode == "both") return control::AntipodePolicy::kRequireBoth;
-  if (c.antipode == "one-sided") return control::AntipodePolicy::kOneSided;
-  if (c.antipode == "believed") return control::AntipodePolicy::kBelievedWall;
-  if (c.antipode == "auto") {
-    return c.sensor == "rendered" ? kRenderedLoopAntipodePolicy
-                                  : control::AntipodePolicy::kRequireBoth;
+control::ControllerPreset ResolvePreset(const SimConfig& c) {
+  if (c.preset == "auto") {
+    return c.sensor == "rendered" ? control::ControllerPreset::kRobust
+                                  : control::ControllerPreset::kPaper;
   }
-  throw std::invalid_argument(fmt::format(
-      "--antipode: expected auto, both, one-sided or believed, got '{}'", c.antipode));
+  return control::ParseControllerPreset(c.preset, "--preset");
 }
 
-control::WallFollower2DParams FollowerParams(const SimConfig& c) {
-  const bool rendered = c.sensor == "rendered";
-  control::WallFollower2DParams p;
-  p.side = c.side;
-  p.distance_control = c.distance_control;
-  p.mu_ref_per_s = c.speed_m_per_s / c.distance_m;
-  p.gain_k_s = c.gain_k_s;
-  p.steering_gain = c.steering_gain;
-  if (c.max_yaw_rate_rad_per_s > 0.0) p.max_yaw_rate_rad_per_s = c.max_yaw_rate_rad_per_s;
-  p.antipode_policy = ResolveAntipodePolicy(c);
-  if (!c.missing_flow) return p;  // The missing-flow controller's reactions are off.
-  p.min_fit_coverage = c.hold_coverage;
-  p.limit_mu_drop = c.limit_mu_drop;
-  p.lambda_on_regulated_mu = p.limit_mu_drop && c.lambda_on_regulated_mu.value_or(rendered);
-  p.far_fit_ratio = c.far_fit_ratio.value_or(rendered ? kRenderedFarFitRatio : 0.0);
-  p.no_data = c.no_data.value_or(rendered ? kRenderedNoData : control::NoDataAction::kStraight);
-  p.side_hold_coverage =
-      c.side_hold_coverage.value_or(rendered ? kRenderedSideHoldCoverage : 0.0);
-  p.belief_min_coverage = c.belief_min_coverage.value_or(rendered ? kRenderedBeliefCoverage : 0.0);
-  p.belief_filter = c.belief_filter.value_or(rendered);
+control::WallController2DParams ControllerParams(const SimConfig& c) {
+  control::WallLaw2DParams law;
+  law.side = c.side;
+  law.distance_control = c.distance_control;
+  law.mu_ref_per_s = c.speed_m_per_s / c.distance_m;
+  law.gain_k_s = c.gain_k_s;
+  law.steering_gain = c.steering_gain;
+  if (c.max_yaw_rate_rad_per_s > 0.0) law.max_yaw_rate_rad_per_s = c.max_yaw_rate_rad_per_s;
+  control::WallController2DParams p = control::PresetParams(ResolvePreset(c), law);
+  if (!c.missing_flow) {  // Every sample is fed as measured: nothing for the policy to do.
+    p.policy = {};
+    p.estimator = {};
+    return p;
+  }
+  control::MissingFlowPolicy2DParams& f = p.policy;
+  f.antipode_policy = c.antipode_policy.value_or(f.antipode_policy);
+  f.limit_mu_drop = c.limit_mu_drop.value_or(f.limit_mu_drop);
+  f.lambda_on_regulated_mu = c.lambda_on_regulated_mu.value_or(f.lambda_on_regulated_mu);
+  f.far_fit_ratio = c.far_fit_ratio.value_or(f.far_fit_ratio);
+  f.side_hold_coverage = c.side_hold_coverage.value_or(f.side_hold_coverage);
+  f.no_data = c.no_data.value_or(f.no_data);
+  control::WallEstimator2DParams& e = p.estimator;
+  e.belief_filter = c.belief_filter.value_or(e.belief_filter);
+  e.belief_min_coverage = c.belief_min_coverage.value_or(e.belief_min_coverage);
   return p;
 }
 
+void AddControllerJson(const SimConfig& c, nlohmann::ordered_json& j) {
+  const control::WallController2DParams p = ControllerParams(c);
+  j["preset"] = control::ControllerPresetName(ResolvePreset(c));
+  j["antipode_policy"] = AntipodePolicyName(p.policy.antipode_policy);
+  j["limit_mu_drop"] = p.policy.limit_mu_drop;
+  j["lambda_on_regulated_mu"] = p.policy.lambda_on_regulated_mu;
+  j["far_fit_ratio"] = p.policy.far_fit_ratio;
+  j["side_hold_coverage"] = p.policy.side_hold_coverage;
+  j["no_data"] = NoDataActionName(p.policy.no_data);
+  j["belief_filter"] = p.estimator.belief_filter;
+  j["belief_min_coverage"] = p.estimator.belief_min_coverage;
+}
+
 void ValidateSimConfig(const SimConfig& c) {
-  ResolveAntipodePolicy(c);  // Throws naming --antipode.
-  RequireNonNegative(c.hold_coverage, "--hold-coverage");
-  if (c.hold_coverage > 1.0) {
-    throw std::invalid_argument(fmt::format("--hold-coverage: must be in [0, 1], got {}", c.hold_coverage));
-  }
-  for (const auto& [value, option] : {std::pair{c.far_fit_ratio, "--far-fit"},
+  ResolvePreset(c);  // Throws naming --preset.
+  for (const auto& [value, option] : {std::pair{c.far_fit_ratio, "--far-fit-ratio"},
                                       std::pair{c.side_hold_coverage, "--side-hold-coverage"},
-                                      std::pair{c.belief_min_coverage, "--belief-coverage"}}) {
+                                      std::pair{c.belief_min_coverage, "--belief-min-coverage"}}) {
     if (!value) continue;
     RequireNonNegative(*value, option);
     if (*value > 1.0) {
@@ -259,7 +276,7 @@ void ValidateSimConfig(const SimConfig& c) {
 struct ClosedLoop2D::Impl {
   Impl(const worlds::World& world, const SimConfig& c)
       : scene(world.meshes, world.materials),
-        follower(FollowerParams(c)),
+        controller(ControllerParams(c)),
         unicycle(c.speed_m_per_s),
         fed(c.bearings) {
     if (c.sensor == "rendered") {
@@ -270,6 +287,10 @@ struct ClosedLoop2D::Impl {
       sensor = std::make_unique<IdealFlowSensor>(scene, c, &times);
     }
   }
+
+  /// Copies a measurement into `fed`, invalid samples as measured zeros when
+  /// missing_flow is off.
+  const control::CircleFlow& Feed(const control::CircleFlow& measured, bool missing_flow);
 
   /// Distance from the vehicle's centre to the nearest surface (m); +inf if
   /// nothing lies within max_radius_m (a bound that only speeds up the query).
@@ -282,10 +303,11 @@ struct ClosedLoop2D::Impl {
   StageTimes times;
   std::unique_ptr<FlowSensor2D> sensor;
   RenderedFlowSensor* rendered = nullptr;  ///< sensor, when it is the rendered one.
-  control::WallFollower2D follower;
+  control::WallController2D controller;
   control::Unicycle unicycle;
   control::CircleFlow fed;  ///< What the controller got (after the missing-flow policy).
-  double last_yaw_rate_rad_per_s = 0.0;
+  /// The true mean yaw rate over the last step (its command, and a bounce's rotation).
+  double yaw_rate_rad_per_s = 0.0;
 };
 
 ClosedLoop2D::ClosedLoop2D(const worlds::World& world, const SimConfig& config)
@@ -334,21 +356,12 @@ std::int64_t ClosedLoop2D::steps_total() const {
   return static_cast<std::int64_t>(std::llround(config_.duration_s * config_.rate_hz));
 }
 
-StepRecord ClosedLoop2D::Step() {
-  const double h = config_.height_m;
-  const Eigen::Vector3d p_WB(state_.p_W.x(), state_.p_W.y(), h);
-  const Eigen::Vector3d v_WB_B(config_.speed_m_per_s, 0.0, 0.0);
-  const Eigen::Vector3d w_WB_B(0.0, 0.0, impl_->last_yaw_rate_rad_per_s);
-  const control::CircleFlow& measured =
-      impl_->sensor->Measure(YawRotation(state_.yaw_rad), p_WB, v_WB_B, w_WB_B, dt_s_);
-  StepRecord rec;
-  rec.valid_fraction = measured.valid_fraction();
-  const auto t_control = std::chrono::steady_clock::now();
-  control::CircleFlow& fed = impl_->fed;
+const control::CircleFlow& ClosedLoop2D::Impl::Feed(const control::CircleFlow& measured,
+                                                    bool missing_flow) {
   std::copy(measured.flow_rad_per_s.begin(), measured.flow_rad_per_s.end(),
             fed.flow_rad_per_s.begin());
   std::copy(measured.valid.begin(), measured.valid.end(), fed.valid.begin());
-  if (!config_.missing_flow) {
+  if (!missing_flow) {
     for (std::size_t i = 0; i < fed.size(); ++i) {
       if (!fed.valid[i]) {
         fed.valid[i] = 1;
@@ -356,19 +369,56 @@ StepRecord ClosedLoop2D::Step() {
       }
     }
   }
-  // The belief (the wall followed, dead-reckoned) is part of the missing-flow
-  // controller; with it off the controller sees a full mask and needs none.
-  rec.belief = belief_;
-  rec.command = impl_->follower.Update(fed, config_.missing_flow ? &belief_ : nullptr);
-  impl_->last_yaw_rate_rad_per_s = rec.command.yaw_rate_rad_per_s;
+  return fed;
+}
+
+double ClosedLoop2D::Bounce() {
+  const double h = config_.height_m;
   const double yaw_before = state_.yaw_rad;
+  // The gradient of the distance field points away from the nearest surface; central
+  // differences at 1 mm resolve it far below the radius.
+  constexpr double kH_m = 1e-3;
+  for (int iter = 0; iter < 8; ++iter) {
+    const double c = impl_->Clearance(state_.p_W, h);
+    if (c >= config_.radius_m) break;
+    const Eigen::Vector2d ex(kH_m, 0), ey(0, kH_m);
+    Eigen::Vector2d grad((impl_->Clearance(state_.p_W + ex, h) -
+                          impl_->Clearance(state_.p_W - ex, h)) / (2 * kH_m),
+                         (impl_->Clearance(state_.p_W + ey, h) -
+                          impl_->Clearance(state_.p_W - ey, h)) / (2 * kH_m));
+    if (!(grad.norm() > 1e-6)) break;  // No horizontal direction out (e.g. a floor).
+    const Eigen::Vector2d n = grad.normalized();
+    Eigen::Vector2d dir(std::cos(state_.yaw_rad), std::sin(state_.yaw_rad));
+    if (iter == 0 && dir.dot(n) < 0.0) {
+      dir -= 2.0 * dir.dot(n) * n;
+      state_.yaw_rad = std::atan2(dir.y(), dir.x());
+    }
+    state_.p_W += n * (config_.radius_m - c + 1e-6);
+  }
+  return WrapPi(state_.yaw_rad - yaw_before);
+}
+
+StepRecord ClosedLoop2D::Step() {
+  const double h = config_.height_m;
+  const Eigen::Vector3d p_WB(state_.p_W.x(), state_.p_W.y(), h);
+  const Eigen::Vector3d v_WB_B(config_.speed_m_per_s, 0.0, 0.0);
+  const Eigen::Vector3d w_WB_B(0.0, 0.0, impl_->yaw_rate_rad_per_s);
+  const control::CircleFlow& measured =
+      impl_->sensor->Measure(YawRotation(state_.yaw_rad), p_WB, v_WB_B, w_WB_B, dt_s_);
+  StepRecord rec;
+  rec.valid_fraction = measured.valid_fraction();
+  const auto t_control = std::chrono::steady_clock::now();
+  // What the gyro reported for the interval just flown: the rendered sensor's reading
+  // (the one its derotation used, noise and bias included), else the true mean rate.
+  const RenderedMeasurement* frame_pair = last_rendered();
+  const double gyro_rad_per_s =
+      frame_pair ? frame_pair->gyro_w_WB_B.z() : impl_->yaw_rate_rad_per_s;
+  const control::ControlStep2D control = impl_->controller.Step(
+      impl_->Feed(measured, config_.missing_flow), gyro_rad_per_s, config_.speed_m_per_s, dt_s_);
+  rec.command = control.command;
+  rec.belief = control.belief;
   state_ = impl_->unicycle.Step(state_, rec.command.yaw_rate_rad_per_s, dt_s_);
-  belief_ = control::PropagateBelief(impl_->follower.NextBelief(rec.command, belief_),
-                                     rec.command.yaw_rate_rad_per_s, config_.speed_m_per_s,
-                                     dt_s_, impl_->follower.params().belief_filter_params);
-  belief_.mu_floor_per_s =
-      rec.command.flow_available ? control::MuFloorAfter(rec.command.mu_regulation_per_s, dt_s_)
-                                 : control::MuFloorAfter(belief_.mu_floor_per_s, dt_s_);
+  impl_->yaw_rate_rad_per_s = rec.command.yaw_rate_rad_per_s;
   impl_->times.control_ms += MsSince(t_control);
   ++step_;
 
@@ -382,35 +432,10 @@ StepRecord ClosedLoop2D::Step() {
   if (rec.collision) {
     ++contact_steps_;
     if (!in_contact_) ++collisions_;
-    // Bounce: the gradient of the distance field points away from the nearest
-    // surface; central differences at 1 mm resolve it far below the radius.
-    constexpr double kH_m = 1e-3;
-    for (int iter = 0; iter < 8; ++iter) {
-      const double c = impl_->Clearance(state_.p_W, h);
-      if (c >= config_.radius_m) break;
-      const Eigen::Vector2d ex(kH_m, 0), ey(0, kH_m);
-      Eigen::Vector2d grad((impl_->Clearance(state_.p_W + ex, h) -
-                            impl_->Clearance(state_.p_W - ex, h)) / (2 * kH_m),
-                           (impl_->Clearance(state_.p_W + ey, h) -
-                            impl_->Clearance(state_.p_W - ey, h)) / (2 * kH_m));
-      if (!(grad.norm() > 1e-6)) break;  // No horizontal direction out (e.g. a floor).
-      const Eigen::Vector2d n = grad.normalized();
-      Eigen::Vector2d dir(std::cos(state_.yaw_rad), std::sin(state_.yaw_rad));
-      if (iter == 0 && dir.dot(n) < 0.0) {
-        dir -= 2.0 * dir.dot(n) * n;
-        state_.yaw_rad = std::atan2(dir.y(), dir.x());
-      }
-      state_.p_W += n * (config_.radius_m - c + 1e-6);
-    }
+    // The bounce turns the vehicle within the step: a gyro reports it in the mean.
+    impl_->yaw_rate_rad_per_s += Bounce() / dt_s_;
   }
   in_contact_ = rec.collision;
-  // A bounce turns the vehicle without a command; the gyro sees it, so the
-  // belief's heading turns with it (theta_dot = yaw rate).
-  if (rec.collision && belief_.valid) {
-    const double unexplained =
-        WrapPi(state_.yaw_rad - yaw_before - rec.command.yaw_rate_rad_per_s * dt_s_);
-    belief_.theta_rad = WrapTwoPi(belief_.theta_rad + unexplained);
-  }
 
   state_.yaw_rad = WrapPi(state_.yaw_rad);
   rec.step = step_;

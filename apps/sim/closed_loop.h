@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <string>
@@ -16,7 +17,7 @@
 #include "vision/flow_sensor.h"
 #include "apps/sim/rendered_sensor.h"
 #include "control/unicycle.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_controller_2d.h"
 #include "render/scene.h"
 #include "worlds/world.h"
 
@@ -47,35 +48,24 @@ struct SimConfig {
   std::string sensor = "ideal";             ///< "ideal" (exact flow) or "rendered" (camera + flow).
   /// Missing-flow handling. true: samples without measured flow (textureless
   /// surfaces, invalid estimates) are masked and the controller uses the
-  /// Section 3 form; false: they are fed to the controller as measured zeros
-  /// (what a controller unaware of the mask would do).
+  /// Section 3 form and its missing-flow policy; false: they are fed to the
+  /// controller as measured zeros and the policy is off (the controller unaware of
+  /// the mask, for comparison).
   bool missing_flow = true;
-  /// kappa's antipode policy: "auto" (the ideal sensor: kRequireBoth, its escaped rays
-  /// are measured zeros; the rendered one: kBelievedWall, docs/closed-loop.md), "both",
-  /// "one-sided" or "believed".
-  std::string antipode = "auto";
-  /// WallFollower2DParams::min_fit_coverage with missing_flow on (0: never hold).
-  double hold_coverage = 0.0;
-  /// WallFollower2DParams::limit_mu_drop with missing_flow on.
-  bool limit_mu_drop = true;
-  /// WallFollower2DParams::lambda_on_regulated_mu (with limit_mu_drop); unset: auto
-  /// (on for the rendered sensor, off for the ideal one; docs/closed-loop.md, "Mechanism 3").
+  /// The controller's preset (control::ControllerPreset): "paper", "robust", or "auto"
+  /// (paper for the ideal sensor, robust for the rendered one).
+  std::string preset = "auto";
+  /// Expert overrides of the preset's estimator and policy parameters, each named as
+  /// its field (control::MissingFlowPolicy2DParams, control::WallEstimator2DParams);
+  /// unset: the preset's. Ignored with missing_flow off.
+  std::optional<control::AntipodePolicy> antipode_policy;
+  std::optional<bool> limit_mu_drop;
   std::optional<bool> lambda_on_regulated_mu;
-  /// WallFollower2DParams::far_fit_ratio with missing_flow on; unset: auto
-  /// (kRenderedFarFitRatio for the rendered sensor, 0 = off for the ideal one).
   std::optional<double> far_fit_ratio;
-  /// WallFollower2DParams::no_data with missing_flow on (off: kStraight); unset: auto
-  /// (kRenderedNoData for the rendered sensor, kStraight for the ideal one).
-  std::optional<control::NoDataAction> no_data;
-  /// WallFollower2DParams::side_hold_coverage with missing_flow on; unset: auto
-  /// (kRenderedSideHoldCoverage for the rendered sensor, 0 = off for the ideal one).
   std::optional<double> side_hold_coverage;
-  /// WallFollower2DParams::belief_min_coverage with missing_flow on (0: every fit);
-  /// unset: auto (kRenderedBeliefCoverage for the rendered sensor, 0 for the ideal one).
-  std::optional<double> belief_min_coverage;
-  /// WallFollower2DParams::belief_filter with missing_flow on; unset: auto (on for the
-  /// rendered sensor, off for the ideal one; docs/closed-loop.md, "Fix 5").
+  std::optional<control::NoDataAction> no_data;
   std::optional<bool> belief_filter;
+  std::optional<double> belief_min_coverage;
   // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
   std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
   std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().
@@ -84,16 +74,6 @@ struct SimConfig {
   double gyro_noise_rad_per_s = 0.0;          ///< Gyro white noise per axis and reading.
   Eigen::Vector3d gyro_bias_rad_per_s{0, 0, 0};  ///< Constant gyro bias (body frame).
 };
-
-/// The rendered loop's defaults of the far-wall test and the side hold (measured in
-/// docs/closed-loop.md, "Mechanism 3": gaps, 10 seeds x 5 min, 0 contacts).
-inline constexpr double kRenderedFarFitRatio = 0.7;
-inline constexpr double kRenderedSideHoldCoverage = 0.3;
-/// The rendered loop's defaults of fix 5 (docs/closed-loop.md, "Fix 5": gaps, 10 seeds
-/// x 1 h): the filtered belief, fits of coverage >= 0.1 only (below, a fit is as often
-/// of the wall ahead as of the wall beside), and with nothing usable the law on it.
-inline constexpr double kRenderedBeliefCoverage = 0.1;
-inline constexpr control::NoDataAction kRenderedNoData = control::NoDataAction::kBelievedWall;
 
 /// Throws std::invalid_argument naming the option for any value out of range
 /// (non-finite, zero/negative speed, rate, duration, distance, radius; a
@@ -116,7 +96,10 @@ struct StepRecord {
 /// The loop, as a library. Collision policy: a step ending with clearance <
 /// radius counts as a contact; the vehicle then bounces (its heading is mirrored
 /// about the wall normal, estimated from the clearance gradient, and it is
-/// pushed back out to the radius) and the run goes on. `collisions` counts
+/// pushed back out to the radius) and the run goes on. The simulated gyro reports
+/// the step's mean yaw rate, the bounce's rotation included: the rendered sensor
+/// derotates the next frame pair with it and the controller's estimator
+/// dead-reckons with it (the rendered sensor's reading, noise and bias included). `collisions` counts
 /// contact events (steps in contact whose previous step was not).
 /// Deterministic: a function of world, config and seed. Holds the scene; move-only.
 class ClosedLoop2D {
@@ -150,6 +133,10 @@ class ClosedLoop2D {
   const StageTimes& stage_times() const;
 
  private:
+  /// Pushes the disc out of the wall it overlaps, its heading mirrored about the wall's
+  /// normal; returns the rotation (rad, in [-pi, pi)).
+  double Bounce();
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   SimConfig config_;
@@ -161,19 +148,28 @@ class ClosedLoop2D {
   std::int64_t collisions_ = 0;
   std::int64_t contact_steps_ = 0;
   bool in_contact_ = false;
-  control::WallBelief2D belief_{};
 };
 
-/// The controller parameters a config resolves to (the auto settings made explicit;
-/// the missing-flow reactions off with missing_flow off).
-control::WallFollower2DParams FollowerParams(const SimConfig& config);
+/// The preset a config resolves to (SimConfig::preset; "auto" by the sensor).
+control::ControllerPreset ResolvePreset(const SimConfig& config);
 
-/// The antipode policy a config resolves to (SimConfig::antipode).
-control::AntipodePolicy ResolveAntipodePolicy(const SimConfig& config);
+/// The controller parameters a config resolves to, in one place: the preset's, the
+/// law's from the config (side, distance, gains), then the overrides; with missing_flow
+/// off the estimator and the policy at their defaults (off).
+control::WallController2DParams ControllerParams(const SimConfig& config);
 
-/// "straight", "fit", "belief".
+/// The resolved controller (ControllerParams) into a run's config JSON: "preset" and
+/// each estimator and policy parameter under its field name.
+void AddControllerJson(const SimConfig& config, nlohmann::ordered_json& j);
+
+/// "both", "one-sided", "believed".
+std::string AntipodePolicyName(control::AntipodePolicy policy);
+/// Parses "both" or "believed"; throws std::invalid_argument naming `option`.
+control::AntipodePolicy ParseAntipodePolicy(const std::string& text, const std::string& option);
+
+/// "straight", "belief".
 std::string NoDataActionName(control::NoDataAction action);
-/// Parses "straight", "fit", "belief"; throws std::invalid_argument naming `option`.
+/// Parses "straight", "belief"; throws std::invalid_argument naming `option`.
 control::NoDataAction ParseNoDataAction(const std::string& text, const std::string& option);
 
 /// "left", "right", "auto".

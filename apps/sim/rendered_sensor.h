@@ -16,7 +16,7 @@
 #include <opencv2/core.hpp>
 
 #include "control/circle_flow.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "vision/noise.h"
@@ -37,13 +37,6 @@ namespace wallflow::loop {
 /// one-sided kappa lacks that surface's flow. docs/vision-accuracy.md measures both.
 inline constexpr control::AntipodePolicy kRenderedSensorAntipodePolicy =
     control::AntipodePolicy::kOneSided;
-
-/// The closed loop's refinement of it (it keeps a belief of the wall it follows):
-/// kBelievedWall, one-sided except on the arc of the followed wall, the one place
-/// a missing ray is known to have hit a surface (docs/closed-loop.md, "gaps").
-/// Without a belief (the first steps, `sense`) it is kRenderedSensorAntipodePolicy.
-inline constexpr control::AntipodePolicy kRenderedLoopAntipodePolicy =
-    control::AntipodePolicy::kBelievedWall;
 
 struct RenderedSensorParams {
   /// Camera spec (vision/camera_model.h) and its placement in the body.

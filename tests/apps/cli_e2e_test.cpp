@@ -45,7 +45,7 @@ TEST_F(Cli, SimWritesParsableOutputs) {
   EXPECT_EQ(traj.substr(0, traj.find('\n')),
             "t,x,y,z,yaw,q,yaw_rate,mu,theta_r,cost,clearance,collision,valid_fraction,side,"
             "usable_fraction,flow_available,theta_fit,fit_coverage,mu_true,theta_true,"
-            "mu_regulation,held,guarded,theta_belief,mu_belief");
+            "mu_regulation,held,theta_belief,mu_belief");
   EXPECT_EQ(CountLines(traj), 601u);
   EXPECT_TRUE(fs::file_size(dir_ / "sim" / "map.png") > 1000);
   // Same config and seed: the same bytes.

@@ -1,13 +1,15 @@
 // The closed loop on the rendered sensor (render, flow, derotate, resample,
 // control) as a library: bounded clearance in the corridor against its
 // analytic two-wall equilibrium, agreement with the ideal sensor's command at
-// matched poses, and bit-identical trajectories on 1 and 2 threads.
+// matched poses, the robust preset's believed wall against the scene's nearest wall
+// through textureless sections, and bit-identical trajectories on 1 and 2 threads.
 #include "apps/sim/closed_loop.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <oneapi/tbb/global_control.h>
 #include <random>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "render/ideal_sensor.h"
 #include "apps/sim/rendered_sensor.h"
 #include "render/renderer.h"
+#include "apps/run/sim_run.h"
 #include "worlds/world.h"
 
 namespace wallflow::loop {
@@ -26,43 +29,6 @@ SimConfig RenderedConfig(const std::string& world, double duration_s) {
   c.sensor = "rendered";
   c.duration_s = duration_s;
   return c;
-}
-
-// Flies a whole run; its contacts and least clearance (the scene's, ground truth).
-struct Flight {
-  std::int64_t collisions = 0;
-  double min_clearance_m = 1e9;
-};
-Flight FlyRun(const worlds::World& world, const SimConfig& c) {
-  ClosedLoop2D loop(world, c);
-  Flight f;
-  for (std::int64_t k = 0; k < loop.steps_total(); ++k) {
-    f.min_clearance_m = std::min(f.min_clearance_m, loop.Step().clearance_m);
-  }
-  f.collisions = loop.collisions();
-  return f;
-}
-
-// Flies `fixed` and `before` through the world `fixed` names: the fix keeps more than
-// margin_m from every wall (the scene's clearance, ground truth) and the loop before
-// it reproduces the contact the fix was made for, so the test is not vacuous.
-/// `c` without fix 5 (docs/closed-loop.md): the last fit as the belief, every fit taken,
-/// straight on with no usable sample (the loop's defaults before it).
-SimConfig WithoutFix5(SimConfig c) {
-  c.belief_filter = false;
-  c.belief_min_coverage = 0.0;
-  c.no_data = control::NoDataAction::kStraight;
-  return c;
-}
-
-void ExpectFixPassesWhereBeforeTouched(const SimConfig& fixed, const SimConfig& before,
-                                       double margin_m) {
-  const worlds::World world = worlds::MakeBuiltinWorld(fixed.world);
-  const Flight f = FlyRun(world, fixed);
-  EXPECT_EQ(f.collisions, 0);
-  EXPECT_GT(f.min_clearance_m, margin_m);
-  const Flight b = FlyRun(world, before);
-  EXPECT_GE(b.collisions, 1) << "the loop before should reproduce the contact";
 }
 
 TEST(ClosedLoopRendered, CorridorClearanceStaysWithinTheTwoWallBounds) {
@@ -117,12 +83,10 @@ TEST(ClosedLoopRendered, CommandAgreesWithTheIdealSensorAtMatchedPoses) {
   rp.flow_method = c.flow_method;
   RenderedSensor2D rendered(scene, rp);
   render::IdealSensor2D ideal(scene, render::IdealSensorParams{c.bearings, 0.0, 0.0});
-  control::WallFollower2DParams fp;
+  control::WallLaw2DParams fp;
   fp.mu_ref_per_s = c.speed_m_per_s / c.distance_m;
   fp.side = control::WallSide::kLeft;
-  control::WallFollower2DParams fr = fp;
-  fr.antipode_policy = kRenderedSensorAntipodePolicy;
-  const control::WallFollower2D follower_ideal(fp), follower_rendered(fr);
+  const control::WallLaw2D law(fp);
 
   const double dt = 1.0 / c.rate_hz;
   const Eigen::Vector3d v(c.speed_m_per_s, 0, 0), w(0, 0, 0.3);
@@ -138,8 +102,8 @@ TEST(ClosedLoopRendered, CommandAgreesWithTheIdealSensorAtMatchedPoses) {
       const Eigen::Isometry3d Xmid = RenderedSensor2D::MovedPose(X0, v, w, dt / 2);
       std::mt19937_64 rng(1);
       const render::IdealMeasurement truth = ideal.Measure(Xmid.linear(), Xmid.translation(), v, rng);
-      const auto qi = follower_ideal.Update(truth.flow);
-      const auto qr = follower_rendered.Update(m.flow);
+      const auto qi = law.Update(truth.flow);
+      const auto qr = law.Update(m.flow, kRenderedSensorAntipodePolicy);
       ASSERT_TRUE(qr.flow_available);
       EXPECT_NEAR(qr.q, qi.q, kMaxTol) << "dx=" << dx << " dyaw=" << dyaw;
       if (std::abs(qi.q) > kMedianTol) {
@@ -209,105 +173,81 @@ TEST(ClosedLoopRendered, MissingFlowOffFeedsZerosWhereTheMaskRemovesSamples) {
 }
 
 
-TEST(ClosedLoopRendered, TheFollowedWallGoingTexturelessIsNotMistakenForTheFarWalls) {
-  // `gaps` from its start: 1 m from the south wall, whose textureless stretch
-  // (x in [5, 10]) begins 4 m ahead, across from the north wall's (x in [5.8, 12]).
-  // With the one-sided antipode sum and the free mu (the loop before
-  // docs/closed-loop.md's "gaps" analysis) the textureless rays' pairs carry only
-  // the far walls' flow: mu drops to ~0.1 (true 0.5-1), the distance regulation
-  // turns in and the vehicle touches the south wall at t = 10.05 s. With the
-  // believed-wall antipode policy and the kinematic bound on mu it flies past.
-  // The reference is the scene's clearance (ground truth), not the program's
-  // output; kMargin_m is far below the 0.6-0.7 m the fixed loop keeps here.
-  constexpr double kMargin_m = 0.35;
-  const SimConfig fixed = RenderedConfig("gaps", 14.0);
-  SimConfig before = WithoutFix5(fixed);
-  before.antipode = "one-sided";
-  before.limit_mu_drop = false;
-  before.lambda_on_regulated_mu = false;
-  before.far_fit_ratio = 0.0;
-  before.side_hold_coverage = 0.0;
-  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
+// The truth a belief is judged against: the scene's nearest wall at a pose (its heading
+// in the paper's convention from the clearance field's gradient, NearestWall) and its
+// distance (the clearance).
+struct TrueWall {
+  bool valid = false;
+  double theta_rad = 0, d_m = 0;
+};
+TrueWall TrueWallAt(const render::Scene& scene, const Eigen::Vector3d& p_WB, double yaw_rad) {
+  const double d = scene.Clearance(p_WB);
+  const WallGeometry g = NearestWall(scene, p_WB.head<2>(), p_WB.z(), yaw_rad, d);
+  return {g.valid, g.theta_rad, d};
 }
 
-TEST(ClosedLoopRendered, TheAwayLawPassesTheWestSectionAfterTheNorthWestCorner) {
-  // docs/closed-loop.md, "Fix 4": seed 5 flying west along the north wall turns left at
-  // the north-west corner 2 m before the west wall's textureless section (y in [6, 8])
-  // with its heading still 10-15 deg into the west wall; then nothing is usable and,
-  // flying straight on (the defaults, fixes 1-3), it touches the west wall at
-  // y = 6.3 m, t = 10.3 s. Blind, the away law (opt-in: over 10 h it halves the
-  // contacts but doubles the RMS distance error) turns it off the believed wall.
-  // Reference: the scene's clearance; kMargin_m is below the 0.53 m it keeps.
-  constexpr double kMargin_m = 0.35;
-  SimConfig fixed = RenderedConfig("gaps", 35.0);
-  fixed.seed = 5;
-  fixed.start = Eigen::Vector3d(3.56, 8.93, -3.121);
-  fixed.image_noise_grey_levels = 2.0;
-  fixed.gyro_noise_rad_per_s = 0.005;
-  fixed = WithoutFix5(fixed);
-  SimConfig before = fixed;  // Fixes 1-3: straight on when nothing is usable.
-  fixed.no_data = control::NoDataAction::kAwayFromBelief;
-  fixed.belief_min_coverage = 0.3;
-  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
+// The percentile q in [0, 1] of v (v copied and sorted).
+double Percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
-TEST(ClosedLoopRendered, TheFilteredBeliefHoldsTheNorthSectionWhereTheLastFitDriftsIntoIt) {
-  // docs/closed-loop.md, "Fix 5": seed 1 following the north wall east enters its
-  // textureless section (x in [5.8, 12]) at t = 47-50 s; nothing is usable there, and
-  // steering on the believed wall (--no-data belief) with the belief the last fit of
-  // coverage >= 0.3 (that fit 8-10 deg off) flies it into the wall: contact at
-  // t = 55.4 s. The same law on the filtered belief (2 deg off at the entry) keeps
-  // 0.7 m. Reference: the scene's clearance; kMargin_m is below what it keeps.
-  constexpr double kMargin_m = 0.4;
-  SimConfig fixed = RenderedConfig("gaps", 60.0);
-  fixed.image_noise_grey_levels = 2.0;
-  fixed.gyro_noise_rad_per_s = 0.005;
-  fixed.no_data = control::NoDataAction::kBelievedWall;  // The defaults of fix 5 ...
-  fixed.belief_min_coverage = 0.1;
-  fixed.belief_filter = true;
-  SimConfig before = fixed;  // ... with the last fit of coverage >= 0.3 as the belief.
-  before.belief_filter = false;
-  before.belief_min_coverage = 0.3;
-  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
+TEST(ClosedLoopRendered, TheBeliefFollowsTheTrueWallThroughTheTexturelessSections) {
+  // gaps with image and gyro noise, the robust preset (the rendered default), 60 s from
+  // the start: along the south wall into its textureless section (x in [5, 10]), round
+  // the corner, up the east wall and its section. The belief each command used is
+  // judged against the scene's nearest wall at the pose of that measurement (the pose
+  // the step started from), on the steps where that wall is one straight wall: more
+  // than 2 m from every other wall of the 16 m x 10 m room (kCornerClear_m), so the
+  // truth is unambiguous. Bounds: the belief's measured heading error is 1-3 deg
+  // (docs/closed-loop.md, "The wall estimator"), its distance 10-20 % long (the
+  // rendered mu is biased low, so v / mu overestimates d); kThetaMedian/kTheta90 and
+  // the distance ratio leave a factor ~2. Through the sections, where nothing is usable, the same bounds must hold
+  // (the dead reckoning on the gyro). Measured: median 1.5 deg, 90th percentile 4.0 deg,
+  // distance ratio 1.15; with the last fit as the belief (`--belief-filter off
+  // --belief-min-coverage 0`) 5.3 and 11.9 deg, outside both heading bounds.
+  constexpr double kThetaMedian_deg = 4.0, kTheta90_deg = 10.0, kCornerClear_m = 2.0;
+  constexpr double kRatioLo = 0.95, kRatioHi = 1.35;
+  SimConfig c = RenderedConfig("gaps", 60.0);
+  c.image_noise_grey_levels = 2.0;
+  c.gyro_noise_rad_per_s = 0.005;
+  const worlds::World world = worlds::MakeBuiltinWorld("gaps");
+  ClosedLoop2D loop(world, c);
+  Eigen::Vector3d p_WB(loop.start_pose().x(), loop.start_pose().y(), c.height_m);
+  double yaw = loop.start_pose().z(), min_clearance = 1e9;
+  std::vector<double> theta_err_deg, ratio;
+  int blind = 0;
+  for (std::int64_t k = 0; k < loop.steps_total(); ++k) {
+    const StepRecord r = loop.Step();
+    const double x = p_WB.x(), y = p_WB.y();
+    const double walls[] = {x, 16.0 - x, y, 10.0 - y};
+    const double nearest = *std::min_element(std::begin(walls), std::end(walls));
+    int near_walls = 0;
+    for (double w : walls) near_walls += w < kCornerClear_m ? 1 : 0;
+    const TrueWall truth = TrueWallAt(loop.scene(), p_WB, yaw);
+    if (r.belief.valid && truth.valid && near_walls <= 1 && nearest < kCornerClear_m) {
+      theta_err_deg.push_back(
+          std::abs(std::remainder(r.belief.theta_rad - truth.theta_rad, 2 * kPi)) * 180 / kPi);
+      ratio.push_back(c.speed_m_per_s / r.belief.mu_per_s / truth.d_m);
+      blind += r.command.held ? 1 : 0;
+    }
+    min_clearance = std::min(min_clearance, r.clearance_m);
+    p_WB = r.p_WB;
+    yaw = r.yaw_rad;
+  }
+  std::printf("%zu steps compared (%d blind): heading error median %.2f deg, 90th %.2f deg; "
+              "believed / true distance median %.3f\n",
+              theta_err_deg.size(), blind, Percentile(theta_err_deg, 0.5),
+              Percentile(theta_err_deg, 0.9), Percentile(ratio, 0.5));
+  ASSERT_GT(theta_err_deg.size(), 300u);
+  EXPECT_GT(blind, 40) << "the flight must cross a section with nothing usable";
+  EXPECT_LT(Percentile(theta_err_deg, 0.5), kThetaMedian_deg);
+  EXPECT_LT(Percentile(theta_err_deg, 0.9), kTheta90_deg);
+  EXPECT_GT(Percentile(ratio, 0.5), kRatioLo);
+  EXPECT_LT(Percentile(ratio, 0.5), kRatioHi);
+  EXPECT_EQ(loop.collisions(), 0);
+  EXPECT_GT(min_clearance, 0.4);
 }
-
-TEST(ClosedLoopRendered, AntipodePolicyNamesResolveAndBadOnesAreRejected) {
-  SimConfig c;
-  c.sensor = "rendered";
-  EXPECT_EQ(ResolveAntipodePolicy(c), kRenderedLoopAntipodePolicy);
-  c.sensor = "ideal";
-  EXPECT_EQ(ResolveAntipodePolicy(c), control::AntipodePolicy::kRequireBoth);
-  c.antipode = "one-sided";
-  EXPECT_EQ(ResolveAntipodePolicy(c), control::AntipodePolicy::kOneSided);
-  c.antipode = "believed";
-  EXPECT_EQ(ResolveAntipodePolicy(c), control::AntipodePolicy::kBelievedWall);
-  c.antipode = "sideways";
-  EXPECT_THROW(ValidateSimConfig(c), std::invalid_argument);
-  c.antipode = "auto";
-  c.hold_coverage = 1.5;
-  EXPECT_THROW(ValidateSimConfig(c), std::invalid_argument);
-}
-
 }  // namespace
-
-TEST(ClosedLoopRendered, TheWestSectionBeforeTheNorthWestCornerIsPassed) {
-  // docs/closed-loop.md, "Mechanism 3": seed 9 with image and gyro noise follows the
-  // west wall north into its textureless section (y in [6, 8]) 2-4 m before the north
-  // wall. With the bounded mu in the regulation only (the loop before), fits of the far
-  // walls (mu ~0.1 where the floor says >= 0.4) flip the side switch, the vehicle turns
-  // left into the unseen wall and touches it at t = 38.45 s. With lambda on the bounded
-  // mu, the far-wall test and the side hold it turns right at the corner. Reference:
-  // the scene's clearance (ground truth); kMargin_m is far below the 0.8 m it keeps.
-  constexpr double kMargin_m = 0.35;
-  SimConfig fixed = RenderedConfig("gaps", 40.0);
-  fixed.seed = 9;
-  fixed.image_noise_grey_levels = 2.0;
-  fixed.gyro_noise_rad_per_s = 0.005;
-  SimConfig before = WithoutFix5(fixed);
-  before.lambda_on_regulated_mu = false;
-  before.far_fit_ratio = 0.0;
-  before.side_hold_coverage = 0.0;
-  ExpectFixPassesWhereBeforeTouched(fixed, before, kMargin_m);
-}
 
 }  // namespace wallflow::loop

@@ -137,6 +137,95 @@ TEST(ClosedLoop, BadConfigValuesNameTheOption) {
   EXPECT_THAT(message([](SimConfig& c) { c.radius_m = 0; }), HasSubstr("--radius"));
 }
 
+TEST(ClosedLoop, PresetsResolveByTheSensorAndOverridesApplyInOnePlace) {
+  SimConfig c;  // "auto"
+  c.sensor = "ideal";
+  EXPECT_EQ(ResolvePreset(c), control::ControllerPreset::kPaper);
+  c.sensor = "rendered";
+  EXPECT_EQ(ResolvePreset(c), control::ControllerPreset::kRobust);
+  c.preset = "paper";
+  EXPECT_EQ(ResolvePreset(c), control::ControllerPreset::kPaper);
+  // The resolved parameters are the preset's with the law's from the config ...
+  c.speed_m_per_s = 0.6;
+  c.distance_m = 1.5;
+  control::WallController2DParams p = ControllerParams(c);
+  EXPECT_DOUBLE_EQ(p.law.mu_ref_per_s, 0.6 / 1.5);
+  EXPECT_FALSE(p.estimator.belief_filter);
+  // ... and each override, named as its field, replaces the preset's value alone.
+  c.far_fit_ratio = 0.25;
+  c.belief_filter = true;
+  p = ControllerParams(c);
+  EXPECT_EQ(p.policy.far_fit_ratio, 0.25);
+  EXPECT_TRUE(p.estimator.belief_filter);
+  EXPECT_EQ(p.policy.side_hold_coverage,
+            control::PresetParams(control::ControllerPreset::kPaper).policy.side_hold_coverage);
+  // With the mask off every sample is fed as measured: the policy and estimator are off.
+  c.missing_flow = false;
+  p = ControllerParams(c);
+  EXPECT_EQ(p.policy.far_fit_ratio, 0.0);
+  EXPECT_FALSE(p.policy.limit_mu_drop);
+  EXPECT_FALSE(p.estimator.belief_filter);
+}
+
+TEST(ClosedLoop, BadControllerOptionsNameTheOption) {
+  const worlds::World world = worlds::MakeBuiltinWorld("corridor");
+  auto message = [&](auto mutate) {
+    SimConfig c;
+    mutate(c);
+    try {
+      ClosedLoop2D loop(world, c);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_THAT(message([](SimConfig& c) { c.preset = "fast"; }), HasSubstr("--preset"));
+  EXPECT_THAT(message([](SimConfig& c) { c.far_fit_ratio = 1.5; }), HasSubstr("--far-fit-ratio"));
+  EXPECT_THAT(message([](SimConfig& c) { c.side_hold_coverage = -0.1; }),
+              HasSubstr("--side-hold-coverage"));
+  EXPECT_THAT(message([](SimConfig& c) { c.belief_min_coverage = NAN; }),
+              HasSubstr("--belief-min-coverage"));
+  EXPECT_THROW(ParseAntipodePolicy("one-sided", "--antipode-policy"), std::invalid_argument);
+  EXPECT_THROW(ParseNoDataAction("away", "--no-data"), std::invalid_argument);
+}
+
+TEST(ClosedLoop, TheEstimatorTurnsWithTheBounceAsTheGyroSeesIt) {
+  // Heading straight at the corridor's left wall with almost no steering: the disc
+  // touches and bounces (its heading mirrored). The paper's preset takes every fit
+  // as its belief and dead-reckons it by the yaw rate the simulated gyro reports
+  // over the step, so the belief the next step uses must have turned from the
+  // step's fit by exactly the vehicle's true change of heading over the step, the
+  // bounce's rotation included (theta_dot = yaw rate; the scene moves the vehicle,
+  // the estimator only sees the gyro). Reference: the simulator's yaw (ground truth).
+  constexpr double kTol_rad = 1e-9;
+  const worlds::World world = worlds::MakeBuiltinWorld("corridor");
+  SimConfig c;
+  c.start = Eigen::Vector3d(10.0, 0.75, kPi / 2);
+  c.steering_gain = 1e-6;
+  c.duration_s = 1.0;
+  ClosedLoop2D loop(world, c);
+  // Step k measures at the pose step k-1 ended in; its belief is step k-1's fit turned by
+  // the gyro's reading over step k-1, which ran from yaw_{k-2} to yaw_{k-1}.
+  StepRecord older = loop.Step(), before = loop.Step();
+  int checked = 0;
+  bool bounced = false;
+  for (std::int64_t k = 2; k < loop.steps_total(); ++k) {
+    const StepRecord r = loop.Step();
+    if (before.command.flow_available && before.command.fit.ok) {
+      const double turned =
+          std::remainder(r.belief.theta_rad - before.command.fit.theta_rad, 2 * kPi);
+      const double truth = std::remainder(before.yaw_rad - older.yaw_rad, 2 * kPi);
+      EXPECT_NEAR(turned, truth, kTol_rad) << "step " << k << (before.collision ? " (bounce)" : "");
+      bounced = bounced || (before.collision && std::abs(truth) > 1.0);
+      ++checked;
+    }
+    older = before;
+    before = r;
+  }
+  EXPECT_TRUE(bounced);
+  EXPECT_GT(checked, 5);
+}
+
 TEST(ClosedLoop, CollisionsAreCountedAndTheRunGoesOn) {
   // Heading straight at the corridor's left wall (yaw = +90 deg) from 0.5 m,
   // with a steering gain so small that it cannot turn in time: the disc must

@@ -12,7 +12,7 @@
 #include "render/ideal_sensor.h"
 #include "tests/apps/circle_compare.h"
 #include "control/single_wall.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 #include "render/renderer.h"
 #include "worlds/world.h"
 

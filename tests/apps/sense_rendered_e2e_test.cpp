@@ -175,7 +175,7 @@ TEST_F(SenseRendered, FramesWithAPureYawDerotateToZero) {
   EXPECT_LT(std::sqrt(raw_sq / n), kResidualBound_rad_per_s);
   const auto s = nlohmann::json::parse(Slurp(dir_ / "derot" / "summary.json"));
   for (const char* k : {"mu", "q", "E", "theta_r", "valid_fraction"}) EXPECT_TRUE(s.contains(k)) << k;
-  EXPECT_EQ(s["antipode_policy"], "one-sided (kRenderedSensorAntipodePolicy)");
+  EXPECT_EQ(s["preset"], "robust");  // --frames: camera flow, the robust preset by default
   // No translation: mu (a translational flow magnitude) is near zero.
   EXPECT_LT(std::abs(s["mu"].get<double>()), 0.1);
 }

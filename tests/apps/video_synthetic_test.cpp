@@ -130,22 +130,20 @@ TEST_F(VideoSynthetic, RecoversTheOffsetAndAgreesWithTheRenderedSensor) {
 
   // The reference: the rendered sensor on the same two poses with the exact
   // rotation between them (a yaw of Yaw(t1) - Yaw(t0) over dt), the same camera,
-  // flow method, bearings and controller.
+  // flow method, bearings and controller (stepped over the pairs as the run steps it).
   RenderedSensorParams rp;
   rp.camera = kCamera;
   rp.flow_method = c.flow_method;
   rp.circle = c.circle;
   RenderedSensor2D sensor(scene, rp);
-  control::WallFollower2DParams fp = c.follower;
-  fp.antipode_policy = kRenderedSensorAntipodePolicy;
-  const control::WallFollower2D follower(fp);
+  control::WallController2D controller(control::PresetParams(c.preset, c.follower));
   double sq = 0, ref_sq = 0, worst = 0;
   int compared = 0;
   for (int k = 1; k < kFrames; ++k) {
     const double dt = 1.0 / kFps;
     const Eigen::Vector3d w(0, 0, (Yaw(k * dt) - Yaw((k - 1) * dt)) / dt);
     const RenderedMeasurement m = sensor.Measure(X_WB[k - 1], X_WB[k], w, dt);
-    const control::Command2D ref = follower.Update(m.flow);
+    const control::Command2D ref = controller.Step(m.flow, w.z(), 1.0, dt).command;
     const control::Command2D& got = r.steps[static_cast<std::size_t>(k - 1)].command;
     EXPECT_NEAR(r.steps[static_cast<std::size_t>(k - 1)].gyro_w_WB_B.z(), w.z(), 0.02) << "pair " << k;
     const double d = got.q - ref.q;

@@ -13,7 +13,7 @@
 #include "control/qcurve.h"
 #include "control/single_wall.h"
 #include "control/unicycle.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 
 namespace wallflow::control {
 namespace {
@@ -117,12 +117,12 @@ TEST(Noise2D, DerivativeForms) {
   for (double theta_deg : {0.0, 30.0}) {
     const CircleFlow ideal = SingleWallCircleFlow(grid, theta_deg * kPi / 180, 1.0);
     for (const Config& c : configs) {
-      WallFollower2DParams p;
+      WallLaw2DParams p;
       p.side = WallSide::kLeft;
       p.distance_control = false;
       p.derivative_form = c.form;
       if (c.eps > 0) p.tan_regularization = c.eps;
-      const WallFollower2D wf(p);
+      const WallLaw2D wf(p);
       const double q0 = wf.Update(ideal).q;
       // Noise-free slope at the equilibrium theta = theta_r = 0 (central difference).
       const double slope = (wf.Update(SingleWallCircleFlow(grid, 1e-6, 1.0)).q -
@@ -175,12 +175,12 @@ TEST(Noise2D, ClosedLoopAlongOneWall) {
   std::printf("\n| mu / derivative | mean d (m) | sd d (m) | min d (m) | sd heading (deg) | rms yaw rate (rad/s) |\n|---|---|---|---|---|---|\n");
   double mean_d_default = 0, mean_d_paper = 0;
   for (const Config& c : configs) {
-    WallFollower2DParams p;
+    WallLaw2DParams p;
     p.mu_ref_per_s = 1.0;
     p.gain_k_s = 1.0;
     p.mu_estimator = c.mu;
     p.derivative_form = c.form;
-    const WallFollower2D wf(p);
+    const WallLaw2D wf(p);
     std::mt19937 rng(2024);
     std::normal_distribution<double> noise(0.0, sigma);
     UnicycleState s;

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 
 namespace wallflow::control {
 namespace {

@@ -1,4 +1,4 @@
-#include "control/wall_follower_2d.h"
+#include "control/wall_law_2d.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -9,7 +9,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <utility>
 
 #include "control/frames.h"
 #include "control/single_wall.h"
@@ -110,8 +109,6 @@ Eigen::Vector2d ModelBasis(double s, double c) { return {s * s, s * c}; }
 
 Eigen::Vector3d HarmonicBasis(double s, double c) { return {1.0, c * c - s * s, 2 * s * c}; }
 
-double Square(double x) { return x * x; }
-
 void CheckPositive(double v, const char* name) {
   if (!std::isfinite(v) || !(v > 0.0)) {
     throw std::invalid_argument(std::string("wall follower parameter ") + name +
@@ -121,47 +118,10 @@ void CheckPositive(double v, const char* name) {
 
 }  // namespace
 
-WallBelief2D PropagateBelief(const WallBelief2D& belief, double yaw_rate_rad_per_s,
-                             double speed_m_per_s, double dt_s) {
-  if (!belief.valid || !(belief.mu_per_s > 0.0) || !(speed_m_per_s > 0.0)) return belief;
-  WallBelief2D b = belief;
-  // d_dot = -v sin(theta), theta = theta0 + omega t over the step (the unicycle's
-  // exact arc, control/unicycle.h): d' = d + (v / omega)(cos(theta') - cos(theta0)).
-  const double d = speed_m_per_s / belief.mu_per_s;
-  const double dtheta = yaw_rate_rad_per_s * dt_s;
-  const double change = std::abs(dtheta) > 1e-9
-                            ? speed_m_per_s / yaw_rate_rad_per_s *
-                                  (std::cos(belief.theta_rad + dtheta) - std::cos(belief.theta_rad))
-                            : -speed_m_per_s * std::sin(belief.theta_rad) * dt_s;
-  const double d_next = std::max(1e-3, d + change);
-  b.mu_per_s = speed_m_per_s / d_next;
-  b.theta_rad = WrapTwoPi(belief.theta_rad + yaw_rate_rad_per_s * dt_s);
-  return b;
-}
-
-WallBelief2D PropagateBelief(const WallBelief2D& belief, double yaw_rate_rad_per_s,
-                             double speed_m_per_s, double dt_s, const BeliefFilterParams& noise) {
-  WallBelief2D b = PropagateBelief(belief, yaw_rate_rad_per_s, speed_m_per_s, dt_s);
-  if (!b.valid || !(b.theta_var_rad2 > 0.0)) return b;
-  // x = (theta, 1/mu), 1/mu = d / v moving at -sin(theta): linearised over the step,
-  // F = [1 0; -cos(theta) dt 1]; P' = F P F^T + Q dt.
-  const double f = -std::cos(belief.theta_rad) * dt_s;
-  const double ptt = belief.theta_var_rad2, pts = belief.theta_inv_mu_cov_rad_s,
-               pss = belief.inv_mu_var_s2;
-  b.theta_var_rad2 = ptt + Square(noise.theta_drift_rad_per_sqrt_s) * dt_s;
-  b.theta_inv_mu_cov_rad_s = pts + f * ptt;
-  b.inv_mu_var_s2 = pss + 2.0 * f * pts + f * f * ptt + Square(noise.inv_mu_drift_s_per_sqrt_s) * dt_s;
-  return b;
-}
-
-double MuFloorAfter(double mu_per_s, double dt_s) {
-  if (!(mu_per_s > 0.0) || !std::isfinite(mu_per_s)) return 0.0;
-  return mu_per_s / (1.0 + mu_per_s * dt_s);
-}
-
-ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy, const WallBelief2D* belief) {
+ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy,
+                   std::optional<double> believed_theta_rad) {
   CheckFlowSizes(flow);
-  if (policy == AntipodePolicy::kBelievedWall && !(belief && belief->valid)) {
+  if (policy == AntipodePolicy::kBelievedWall && !believed_theta_rad) {
     policy = AntipodePolicy::kOneSided;
   }
   const BearingGrid& grid = flow.grid;
@@ -183,7 +143,7 @@ ExtendedFlow Kappa(const CircleFlow& flow, AntipodePolicy policy, const WallBeli
       // (its visible arc -theta_b < a < pi - theta_b, EQUATIONS.md): then its flow
       // is unknown and the pair is dropped; otherwise it escaped and adds zero.
       const std::size_t k = vi ? j : i;
-      const double a = grid.alpha_rad(k) + belief->theta_rad;
+      const double a = grid.alpha_rad(k) + *believed_theta_rad;
       if (!(std::sin(a) > 0.0)) {
         out.kappa[i] = vi ? flow.flow_rad_per_s[i] : flow.flow_rad_per_s[j];
         out.valid[i] = 1;
@@ -344,7 +304,13 @@ CostAndCommand EvaluateReference(const BearingGrid& grid, const std::vector<doub
   return out;
 }
 
-WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(params) {
+double UsableFraction(const BearingGrid& grid, const ExtendedFlow& kappa) {
+  std::size_t n = 0;
+  for (auto d : UsableSet(grid, kappa.valid)) n += d;
+  return static_cast<double>(n) / static_cast<double>(grid.size());
+}
+
+WallLaw2D::WallLaw2D(const WallLaw2DParams& params) : params_(params) {
   CheckPositive(params.mu_ref_per_s, "mu_ref_per_s");
   CheckPositive(params.gain_k_s, "gain_k_s");
   CheckPositive(params.steering_gain, "steering_gain");
@@ -354,42 +320,6 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
         Num(params.max_yaw_rate_rad_per_s));
   }
   CheckPositive(params.tan_regularization, "tan_regularization");
-  if (!(params.min_fit_coverage >= 0.0 && params.min_fit_coverage <= 1.0)) {
-    throw std::invalid_argument(
-        "wall follower parameter min_fit_coverage must be in [0, 1], got " +
-        Num(params.min_fit_coverage));
-  }
-  for (const auto& [value, name] :
-       {std::pair{params.far_fit_ratio, "far_fit_ratio"},
-        std::pair{params.side_hold_coverage, "side_hold_coverage"},
-        std::pair{params.belief_min_coverage, "belief_min_coverage"}}) {
-    if (!(value >= 0.0 && value <= 1.0)) {
-      throw std::invalid_argument(std::string("wall follower parameter ") + name +
-                                  " must be in [0, 1], got " + Num(value));
-    }
-  }
-  const BeliefFilterParams& f = params.belief_filter_params;
-  CheckPositive(f.theta_sigma_rad, "belief_filter_params.theta_sigma_rad");
-  CheckPositive(f.inv_mu_rel_sigma, "belief_filter_params.inv_mu_rel_sigma");
-  CheckPositive(f.gate_sigmas, "belief_filter_params.gate_sigmas");
-  for (const auto& [value, name] :
-       {std::pair{f.theta_drift_rad_per_sqrt_s, "belief_filter_params.theta_drift_rad_per_sqrt_s"},
-        std::pair{f.inv_mu_drift_s_per_sqrt_s, "belief_filter_params.inv_mu_drift_s_per_sqrt_s"}}) {
-    if (!std::isfinite(value) || value < 0.0) {
-      throw std::invalid_argument(std::string("wall follower parameter ") + name +
-                                  " must be finite and >= 0, got " + Num(value));
-    }
-  }
-  if (f.reset_after < 1) {
-    throw std::invalid_argument(
-        "wall follower parameter belief_filter_params.reset_after must be >= 1, got " +
-        std::to_string(f.reset_after));
-  }
-  if (!(f.reset_coverage >= 0.0 && f.reset_coverage <= 1.0)) {
-    throw std::invalid_argument(
-        "wall follower parameter belief_filter_params.reset_coverage must be in [0, 1], got " +
-        Num(f.reset_coverage));
-  }
   if (!std::isfinite(params.min_mu_per_s) || params.min_mu_per_s < 0.0) {
     throw std::invalid_argument(
         "wall follower parameter min_mu_per_s must be finite and >= 0, got " +
@@ -397,99 +327,50 @@ WallFollower2D::WallFollower2D(const WallFollower2DParams& params) : params_(par
   }
 }
 
-WallBelief2D WallFollower2D::NextBelief(const Command2D& command,
-                                        const WallBelief2D& previous) const {
-  if (command.held || command.far_fit || !command.flow_available || !command.fit.ok ||
-      !(command.fit.mu_per_s > params_.min_mu_per_s) ||
-      command.fit.coverage < params_.min_fit_coverage ||
-      command.fit.coverage < params_.belief_min_coverage) {
-    return previous;
-  }
-  WallBelief2D next{true, command.fit.theta_rad, command.fit.mu_per_s};
-  next.side = command.side;
-  if (!params_.belief_filter) return next;
-  // The fit as a measurement of x = (theta, 1/mu), independent noises of variances
-  // R = diag(sigma_theta^2, (rel 1/mu)^2) / coverage; a Kalman update of the belief.
-  const BeliefFilterParams& f = params_.belief_filter_params;
-  const double coverage = std::max(command.fit.coverage, 1e-6);
-  const double inv_mu = 1.0 / command.fit.mu_per_s;
-  const bool filtered = previous.valid && previous.theta_var_rad2 > 0.0 && previous.mu_per_s > 0.0;
-  const double r_theta = Square(f.theta_sigma_rad) / coverage;
-  // The relative noise applies to the true 1/mu: scaled by the prediction, not by the
-  // fit (a fit's own value would weight low fits more and bias the mean low).
-  const double r_inv_mu =
-      Square(f.inv_mu_rel_sigma * (filtered ? 1.0 / previous.mu_per_s : inv_mu)) / coverage;
-  const auto restart = [&] {
-    next.theta_var_rad2 = r_theta;
-    next.inv_mu_var_s2 = Square(f.inv_mu_rel_sigma * inv_mu) / coverage;
-    return next;
-  };
-  if (!filtered) return restart();
-  Eigen::Matrix2d p;
-  p << previous.theta_var_rad2, previous.theta_inv_mu_cov_rad_s, previous.theta_inv_mu_cov_rad_s,
-      previous.inv_mu_var_s2;
-  const Eigen::Vector2d nu(WrapPi(command.fit.theta_rad - previous.theta_rad),
-                           inv_mu - 1.0 / previous.mu_per_s);
-  Eigen::Matrix2d s = p;  // The innovation's covariance, P + R.
-  s(0, 0) += r_theta;
-  s(1, 1) += r_inv_mu;
-  const Eigen::Matrix2d s_inv = s.inverse();
-  if (nu.dot(s_inv * nu) > Square(f.gate_sigmas)) {
-    WallBelief2D kept = previous;
-    if (command.fit.coverage >= f.reset_coverage) ++kept.rejected_in_a_row;
-    // Another wall (a corner, the other side) after enough of them in a row.
-    return kept.rejected_in_a_row < f.reset_after ? kept : restart();
-  }
-  const Eigen::Matrix2d k = p * s_inv;
-  const Eigen::Vector2d x = Eigen::Vector2d(previous.theta_rad, 1.0 / previous.mu_per_s) + k * nu;
-  const Eigen::Matrix2d p_next = (Eigen::Matrix2d::Identity() - k) * p;
-  next.theta_rad = WrapTwoPi(x(0));
-  next.mu_per_s = 1.0 / std::max(x(1), 1e-9);
-  next.theta_var_rad2 = p_next(0, 0);
-  next.theta_inv_mu_cov_rad_s = 0.5 * (p_next(0, 1) + p_next(1, 0));
-  next.inv_mu_var_s2 = p_next(1, 1);
-  return next;
+Command2D WallLaw2D::Update(const CircleFlow& flow, AntipodePolicy policy) const {
+  const ExtendedFlow ext = Kappa(flow, policy);
+  const SingleWallFit fit = FitSingleWall(flow.grid, ext);
+  Command2D cmd = Steer(flow.grid, ext, fit, params_.side);
+  cmd.usable_fraction = UsableFraction(flow.grid, ext);
+  cmd.fit = fit;
+  return cmd;
 }
 
-void WallFollower2D::Steer(const BearingGrid& grid, const ExtendedFlow& ext, WallSide side,
-                           DerivativeForm form, const WallBelief2D* belief,
-                           Command2D* cmd, bool close_in) const {
+Command2D WallLaw2D::Steer(const BearingGrid& grid, const ExtendedFlow& ext,
+                           const SingleWallFit& fit, WallSide side,
+                           const LawModifiers& modifiers) const {
+  Command2D cmd;
   if (params_.mu_estimator == MuEstimator::kModelFit) {
-    const SingleWallFit used = cmd->held ? FitSingleWall(grid, ext) : cmd->fit;
-    cmd->mu_per_s = used.ok ? used.mu_per_s : 0.0;
+    cmd.mu_per_s = fit.ok ? fit.mu_per_s : 0.0;
   } else {
-    cmd->mu_per_s = EstimateMu(grid, ext, params_.mu_estimator);
+    cmd.mu_per_s = EstimateMu(grid, ext, params_.mu_estimator);
   }
 
   // Reference headings (Section 4): theta_r = atan(k (mu_r - mu)) with the wall on the
   // left; its mirror image pi - theta_r with the wall on the right (reflecting the
   // body y axis maps heading theta to pi - theta, see docs/control-2d.md).
-  cmd->mu_regulation_per_s = cmd->mu_per_s;
-  if (params_.limit_mu_drop && belief) {
-    cmd->mu_regulation_per_s = std::max(cmd->mu_per_s, belief->mu_floor_per_s);
-  }
-  double base =
+  cmd.mu_regulation_per_s = modifiers.mu_floor_per_s > 0.0
+                                ? std::max(cmd.mu_per_s, modifiers.mu_floor_per_s)
+                                : cmd.mu_per_s;
+  const double base =
       params_.distance_control
-          ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - cmd->mu_regulation_per_s))
+          ? std::atan(params_.gain_k_s * (params_.mu_ref_per_s - cmd.mu_regulation_per_s))
           : 0.0;
-  if (!close_in) base = std::min(base, 0.0);
   const double theta_left = WrapTwoPi(base);
   const double theta_right = WrapTwoPi(kPi - base);
-  cmd->side = side == WallSide::kRight ? WallSide::kRight : WallSide::kLeft;
-  cmd->theta_ref_rad = cmd->side == WallSide::kRight ? theta_right : theta_left;
-  cmd->flow_available = false;
-  cmd->q = cmd->cost = cmd->yaw_rate_rad_per_s = 0.0;
+  cmd.side = side == WallSide::kRight ? WallSide::kRight : WallSide::kLeft;
+  cmd.theta_ref_rad = cmd.side == WallSide::kRight ? theta_right : theta_left;
 
-  if (!std::isfinite(cmd->mu_per_s) || cmd->mu_per_s <= params_.min_mu_per_s) return;
+  if (!std::isfinite(cmd.mu_per_s) || cmd.mu_per_s <= params_.min_mu_per_s) return cmd;
 
   const double lambda_scale =
-      params_.lambda_on_regulated_mu ? cmd->mu_regulation_per_s : cmd->mu_per_s;
+      modifiers.lambda_on_regulated_mu ? cmd.mu_regulation_per_s : cmd.mu_per_s;
   std::vector<double> lambda(grid.size(), 0.0);
   for (std::size_t i = 0; i < grid.size(); ++i) {
     if (ext.valid[i]) lambda[i] = ext.kappa[i] / lambda_scale;
   }
   auto eval = [&](double theta_ref) {
-    return EvaluateReference(grid, lambda, ext.valid, theta_ref, form,
+    return EvaluateReference(grid, lambda, ext.valid, theta_ref, params_.derivative_form,
                              params_.tan_regularization);
   };
 
@@ -497,101 +378,30 @@ void WallFollower2D::Steer(const BearingGrid& grid, const ExtendedFlow& ext, Wal
   if (side == WallSide::kAuto) {
     const CostAndCommand left = eval(theta_left);
     const CostAndCommand right = eval(theta_right);
-    cmd->cost_left = left.cost;
-    cmd->cost_right = right.cost;
+    cmd.cost_left = left.cost;
+    cmd.cost_right = right.cost;
     // Ties go to the left (theta_r = 0), as in the paper.
     if (right.cost < left.cost) {
       chosen = right;
-      cmd->side = WallSide::kRight;
-      cmd->theta_ref_rad = theta_right;
+      cmd.side = WallSide::kRight;
+      cmd.theta_ref_rad = theta_right;
     } else {
       chosen = left;
-      cmd->side = WallSide::kLeft;
-      cmd->theta_ref_rad = theta_left;
+      cmd.side = WallSide::kLeft;
+      cmd.theta_ref_rad = theta_left;
     }
   } else {
-    chosen = eval(cmd->theta_ref_rad);
-    (cmd->side == WallSide::kLeft ? cmd->cost_left : cmd->cost_right) = chosen.cost;
+    chosen = eval(cmd.theta_ref_rad);
+    (cmd.side == WallSide::kLeft ? cmd.cost_left : cmd.cost_right) = chosen.cost;
   }
-  if (chosen.usable == 0) return;
+  if (chosen.usable == 0) return cmd;
 
-  cmd->flow_available = true;
-  cmd->q = chosen.q;
-  cmd->cost = chosen.cost;
+  cmd.flow_available = true;
+  cmd.q = chosen.q;
+  cmd.cost = chosen.cost;
   const double limit = params_.max_yaw_rate_rad_per_s;
-  cmd->yaw_rate_rad_per_s = std::clamp(params_.steering_gain * chosen.q, -limit, limit);
-}
-
-Command2D WallFollower2D::Update(const CircleFlow& flow, const WallBelief2D* belief) const {
-  Command2D cmd = UpdateOnFlow(flow, belief);
-  if (params_.no_data == NoDataAction::kAwayFromBelief && !cmd.flow_available && belief &&
-      belief->valid && belief->side != WallSide::kAuto) {
-    // Blind: never turn toward the believed wall. Turning toward it is positive yaw with
-    // it on the left, negative on the right: s * yaw_rate > 0 closes the heading on it.
-    const double s = belief->side == WallSide::kLeft ? 1.0 : -1.0;
-    Command2D believed;
-    SteerOnBelief(flow.grid, *belief, belief->side, /*close_in=*/false, &believed);
-    if (s * believed.yaw_rate_rad_per_s < 0.0) {
-      cmd.q = believed.q;
-      cmd.yaw_rate_rad_per_s = believed.yaw_rate_rad_per_s;
-    }
-    cmd.guarded = true;
-  }
+  cmd.yaw_rate_rad_per_s = std::clamp(params_.steering_gain * chosen.q, -limit, limit);
   return cmd;
-}
-
-Command2D WallFollower2D::UpdateOnFlow(const CircleFlow& flow, const WallBelief2D* belief) const {
-  const BearingGrid& grid = flow.grid;
-  const ExtendedFlow ext = Kappa(flow, params_.antipode_policy, belief);
-  const std::vector<std::uint8_t> delta = UsableSet(grid, ext.valid);
-
-  Command2D cmd;
-  std::size_t n_delta = 0;
-  for (auto d : delta) n_delta += d;
-  cmd.usable_fraction = static_cast<double>(n_delta) / static_cast<double>(grid.size());
-  cmd.fit = FitSingleWall(grid, ext);
-  const bool believed = belief && belief->valid;
-  // The far-wall test: the nearest surface is at most v / floor away, so a fit at
-  // v / mu_fit > v / (ratio floor) is of a farther wall; the nearest is unmeasured.
-  cmd.far_fit = params_.far_fit_ratio > 0.0 && believed && cmd.fit.ok &&
-                cmd.fit.mu_per_s < params_.far_fit_ratio * belief->mu_floor_per_s;
-  // The side the measured flow may not switch away from (a side was believed and the
-  // fit is too thin or of another wall): the belief's.
-  const bool keep_side = params_.side == WallSide::kAuto && believed &&
-                         belief->side != WallSide::kAuto &&
-                         (cmd.far_fit || cmd.fit.coverage < params_.side_hold_coverage);
-  const WallSide measured_side = keep_side ? belief->side : params_.side;
-  const bool hold = believed && params_.min_fit_coverage > 0.0 &&
-                    cmd.fit.coverage < params_.min_fit_coverage;
-  if (!hold) {
-    Steer(grid, ext, measured_side, params_.derivative_form, belief, &cmd);
-    if (cmd.flow_available || params_.no_data == NoDataAction::kStraight ||
-        params_.no_data == NoDataAction::kAwayFromBelief) {
-      return cmd;  // kAwayFromBelief: Update's guard.
-    }
-    if (params_.no_data == NoDataAction::kModelFit) {
-      // No quarter-turn pair: the single-wall fit's derivative uses every valid sample.
-      if (cmd.fit.ok) Steer(grid, ext, measured_side, DerivativeForm::kModelFit, belief, &cmd);
-      return cmd;
-    }
-    if (!believed) return cmd;
-  }
-  // Too little data: the believed wall's flow on the full circle stands in, on the
-  // believed side when there is one.
-  SteerOnBelief(grid, *belief,
-                params_.side == WallSide::kAuto && belief->side != WallSide::kAuto ? belief->side
-                                                                                   : params_.side,
-                /*close_in=*/true, &cmd);
-  return cmd;
-}
-
-void WallFollower2D::SteerOnBelief(const BearingGrid& grid, const WallBelief2D& belief,
-                                   WallSide side, bool close_in, Command2D* cmd) const {
-  cmd->held = true;
-  Steer(grid,
-        Kappa(SingleWallCircleFlow(grid, belief.theta_rad, belief.mu_per_s),
-              AntipodePolicy::kRequireBoth),
-        side, params_.derivative_form, &belief, cmd, close_in);
 }
 
 }  // namespace wallflow::control

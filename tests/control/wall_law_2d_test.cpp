@@ -1,14 +1,16 @@
-// WallFollower2D and its building blocks against closed forms, finite differences
-// and planar geometry.
-#include "control/wall_follower_2d.h"
+// The paper's law (control/wall_law_2d.h) and its building blocks against closed forms,
+// finite differences and planar geometry.
+#include "control/wall_law_2d.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
+#include <tuple>
 
 #include "control/frames.h"
 #include "control/single_wall.h"
@@ -18,7 +20,6 @@ namespace wallflow::control {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-double Sq(double x) { return x * x; }
 
 // Closed form of eq (7) for the ideal single wall on the full circle
 // (docs/control-2d.md): q = (pi/4) [sin 2t + 2 sin(tr - t) - sin(tr + t)].
@@ -49,16 +50,39 @@ std::vector<std::uint8_t> Full(const BearingGrid& grid) {
   return std::vector<std::uint8_t>(grid.size(), 1);
 }
 
-WallFollower2DParams NoDistance(WallSide side) {
-  WallFollower2DParams p;
+WallLaw2DParams NoDistance(WallSide side) {
+  WallLaw2DParams p;
   p.side = side;
   p.distance_control = false;
   return p;
 }
 
+std::string EstimatorName(MuEstimator e) {
+  switch (e) {
+    case MuEstimator::kPaperCscSquared: return "PaperCscSquared";
+    case MuEstimator::kHarmonicFit: return "HarmonicFit";
+    case MuEstimator::kModelFit: return "ModelFit";
+  }
+  return "Unknown";
+}
+
+std::string FormName(DerivativeForm f) {
+  switch (f) {
+    case DerivativeForm::kPaperTan: return "PaperTan";
+    case DerivativeForm::kRegularizedTan: return "RegularizedTan";
+    case DerivativeForm::kModelFit: return "ModelFit";
+  }
+  return "Unknown";
+}
+
+constexpr MuEstimator kEstimators[] = {MuEstimator::kPaperCscSquared, MuEstimator::kHarmonicFit,
+                                       MuEstimator::kModelFit};
+
 // ---------------------------------------------------------------- mu (eq (2))
 
-TEST(EstimateMu, RecoversVOverDFromIdealFlowOnTheFullCircle) {
+class EstimateMuOnTheFullCircle : public ::testing::TestWithParam<MuEstimator> {};
+
+TEST_P(EstimateMuOnTheFullCircle, RecoversVOverDFromIdealFlow) {
   // kappa = mu sin a sin(a + theta) is a trig polynomial of degree 2, integrated
   // exactly by the N = 80 rule; csc^2 kappa^2 = mu^2 sin^2(a + theta) likewise. Only
   // rounding remains (csc^2 up to 650 on the grid times 1e-16).
@@ -70,15 +94,15 @@ TEST(EstimateMu, RecoversVOverDFromIdealFlowOnTheFullCircle) {
         const double theta = 2 * kPi * t / 36 + 0.01;
         const ExtendedFlow k = Kappa(SingleWallCircleFlow(grid, theta, v / d),
                                      AntipodePolicy::kRequireBoth);
-        for (auto est : {MuEstimator::kPaperCscSquared, MuEstimator::kHarmonicFit,
-                         MuEstimator::kModelFit}) {
-          EXPECT_NEAR(EstimateMu(grid, k, est), v / d, kRelTol * v / d)
-              << "estimator " << static_cast<int>(est) << " theta=" << theta << " d=" << d;
-        }
+        EXPECT_NEAR(EstimateMu(grid, k, GetParam()), v / d, kRelTol * v / d)
+            << "theta=" << theta << " d=" << d;
       }
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Estimators, EstimateMuOnTheFullCircle, ::testing::ValuesIn(kEstimators),
+                         [](const auto& param_info) { return EstimatorName(param_info.param); });
 
 TEST(EstimateMu, FitsAreExactOnPartialMasksAndCscSquaredIsNot) {
   // The fits solve a consistent linear system on any mask that determines them;
@@ -289,39 +313,48 @@ TEST(EvaluateReference, RegularizedTanTendsToThePaperForm) {
 
 // ----------------------------------------------------------------- the controller
 
-TEST(WallFollower2D, IdealFlowGivesTheClosedFormQ) {
+// ----------------------------------------------------------------- the law
+
+class LawOnIdealFlow
+    : public ::testing::TestWithParam<std::tuple<DerivativeForm, MuEstimator>> {};
+
+TEST_P(LawOnIdealFlow, GivesTheClosedFormQ) {
   // mu is estimated (exactly, from ideal flow), lambda = kappa / mu, eq (7).
   constexpr double kTol = 1e-11;
   const BearingGrid grid(80);
-  for (auto form : {DerivativeForm::kPaperTan, DerivativeForm::kModelFit}) {
-    for (auto est : {MuEstimator::kPaperCscSquared, MuEstimator::kHarmonicFit,
-                     MuEstimator::kModelFit}) {
-      WallFollower2DParams p = NoDistance(WallSide::kLeft);
-      p.derivative_form = form;
-      p.mu_estimator = est;
-      p.steering_gain = 2.0;
-      const WallFollower2D wf(p);
-      for (int t = 0; t < 24; ++t) {
-        const double theta = 2 * kPi * t / 24 + 0.1;
-        const Command2D c = wf.Update(SingleWallCircleFlow(grid, theta, 0.8));
-        ASSERT_TRUE(c.flow_available);
-        EXPECT_NEAR(c.q, QClosedForm(theta, 0.0), kTol) << "theta=" << theta;
-        EXPECT_NEAR(c.yaw_rate_rad_per_s, 2.0 * c.q, 1e-15);
-        EXPECT_NEAR(c.mu_per_s, 0.8, 1e-12);
-        EXPECT_EQ(c.side, WallSide::kLeft);
-        EXPECT_EQ(c.theta_ref_rad, 0.0);
-        EXPECT_DOUBLE_EQ(c.usable_fraction, 1.0);
-      }
-    }
+  WallLaw2DParams p = NoDistance(WallSide::kLeft);
+  p.derivative_form = std::get<0>(GetParam());
+  p.mu_estimator = std::get<1>(GetParam());
+  p.steering_gain = 2.0;
+  const WallLaw2D law(p);
+  for (int t = 0; t < 24; ++t) {
+    const double theta = 2 * kPi * t / 24 + 0.1;
+    const Command2D c = law.Update(SingleWallCircleFlow(grid, theta, 0.8));
+    ASSERT_TRUE(c.flow_available);
+    EXPECT_NEAR(c.q, QClosedForm(theta, 0.0), kTol) << "theta=" << theta;
+    EXPECT_NEAR(c.yaw_rate_rad_per_s, 2.0 * c.q, 1e-15);
+    EXPECT_NEAR(c.mu_per_s, 0.8, 1e-12);
+    EXPECT_EQ(c.side, WallSide::kLeft);
+    EXPECT_EQ(c.theta_ref_rad, 0.0);
+    EXPECT_DOUBLE_EQ(c.usable_fraction, 1.0);
   }
 }
 
-TEST(WallFollower2D, SwitchingPicksTheSideOfTheWall) {
+INSTANTIATE_TEST_SUITE_P(
+    FormsAndEstimators, LawOnIdealFlow,
+    ::testing::Combine(::testing::Values(DerivativeForm::kPaperTan, DerivativeForm::kModelFit),
+                       ::testing::ValuesIn(kEstimators)),
+    [](const auto& param_info) {
+      return FormName(std::get<0>(param_info.param)) + "_" +
+             EstimatorName(std::get<1>(param_info.param));
+    });
+
+TEST(WallLaw2D, SwitchingPicksTheSideOfTheWall) {
   // E_left - E_right = -int lambda(t) (lambda(0) - lambda(pi)) = -2 int lambda(t) sin^2 a
   // = -(3 pi / 2) cos t: the left reference wins exactly when cos(theta) > 0, i.e.
   // when the wall is on the left of the direction of motion.
   const BearingGrid grid(80);
-  const WallFollower2D wf(NoDistance(WallSide::kAuto));
+  const WallLaw2D wf(NoDistance(WallSide::kAuto));
   for (int t = 0; t < 72; ++t) {
     const double theta = 2 * kPi * (t + 0.5) / 72;
     const Command2D c = wf.Update(SingleWallCircleFlow(grid, theta, 1.0));
@@ -347,7 +380,7 @@ CircleFlow Mirror(const CircleFlow& f) {
   return m;
 }
 
-TEST(WallFollower2D, MirrorSymmetryFixesTheRightHandReference) {
+TEST(WallLaw2D, MirrorSymmetryFixesTheRightHandReference) {
   // Under the mirror, heading theta becomes pi - theta and yaw rates change sign, so
   // the mirrored command must be -q with theta_r -> pi - theta_r and the sides swapped.
   // Arbitrary (noisy, partly invalid) flows, distance control on.
@@ -355,16 +388,16 @@ TEST(WallFollower2D, MirrorSymmetryFixesTheRightHandReference) {
   std::mt19937 rng(11);
   std::normal_distribution<double> noise(0.0, 0.2);
   std::bernoulli_distribution drop(0.15);
-  WallFollower2DParams p;
+  WallLaw2DParams p;
   p.mu_ref_per_s = 0.9;
   p.gain_k_s = 1.5;
   for (auto side : {WallSide::kLeft, WallSide::kRight, WallSide::kAuto}) {
     p.side = side;
-    WallFollower2DParams pm = p;
+    WallLaw2DParams pm = p;
     pm.side = side == WallSide::kLeft    ? WallSide::kRight
               : side == WallSide::kRight ? WallSide::kLeft
                                          : WallSide::kAuto;
-    const WallFollower2D wf(p), wfm(pm);
+    const WallLaw2D wf(p), wfm(pm);
     for (int trial = 0; trial < 40; ++trial) {
       CircleFlow f = SingleWallCircleFlow(grid, 2 * kPi * trial / 40, 0.5 + trial * 0.03);
       for (std::size_t i = 0; i < f.size(); ++i) {
@@ -385,18 +418,18 @@ TEST(WallFollower2D, MirrorSymmetryFixesTheRightHandReference) {
   }
 }
 
-TEST(WallFollower2D, DistanceRegulationRetreatsWhenTooCloseOnBothSides) {
+TEST(WallLaw2D, DistanceRegulationRetreatsWhenTooCloseOnBothSides) {
   // Parallel to the wall (theta = 0 left, pi right). Too close: mu > mu_r, so
   // theta_r = atan(k (mu_r - mu)) < 0 on the left (a heading away from the wall): the
   // vehicle must turn right (q < 0) with the wall on its left and left (q > 0) with
   // the wall on its right. Too far: the opposite.
   const BearingGrid grid(80);
-  WallFollower2DParams p;
+  WallLaw2DParams p;
   p.mu_ref_per_s = 1.0;
   p.gain_k_s = 2.0;
   for (auto side : {WallSide::kLeft, WallSide::kRight, WallSide::kAuto}) {
     p.side = side;
-    const WallFollower2D wf(p);
+    const WallLaw2D wf(p);
     for (double mu : {0.4, 0.8, 1.25, 3.0}) {
       const bool wall_left = side != WallSide::kRight;
       const double theta = wall_left ? 0.0 : kPi;
@@ -412,10 +445,10 @@ TEST(WallFollower2D, DistanceRegulationRetreatsWhenTooCloseOnBothSides) {
           << "mu=" << mu << " side=" << static_cast<int>(side) << " q=" << c.q;
       // And the closed form with the distance-regulated reference, for the paper's
       // literal derivative (exact on ideal flow up to rounding).
-      WallFollower2DParams pp = p;
+      WallLaw2DParams pp = p;
       pp.derivative_form = DerivativeForm::kPaperTan;
       const double tr = wall_left ? base : kPi - base;
-      EXPECT_NEAR(WallFollower2D(pp).Update(SingleWallCircleFlow(grid, theta, mu)).q,
+      EXPECT_NEAR(WallLaw2D(pp).Update(SingleWallCircleFlow(grid, theta, mu)).q,
                   QClosedForm(theta, tr), 1e-12)
           << "mu=" << mu;
     }
@@ -427,16 +460,16 @@ TEST(WallFollower2D, DistanceRegulationRetreatsWhenTooCloseOnBothSides) {
 
 // Closed loop on the single infinite wall: y = 0 line, vehicle at height y above it
 // (wall on the right when heading +x) or below y_wall (wall on the left).
-TEST(WallFollower2D, ClosedLoopSettlesAtTheDesiredDistanceOnEitherSide) {
+TEST(WallLaw2D, ClosedLoopSettlesAtTheDesiredDistanceOnEitherSide) {
   const BearingGrid grid(80);
   const double v = 1.0, d_desired = 1.5, dt = 0.05;
   const Unicycle uni(v);
   for (bool wall_left : {true, false}) {
-    WallFollower2DParams p;
+    WallLaw2DParams p;
     p.side = WallSide::kAuto;
     p.mu_ref_per_s = v / d_desired;
     p.gain_k_s = 2.0;
-    const WallFollower2D wf(p);
+    const WallLaw2D wf(p);
     UnicycleState s;
     s.p_W = {0.0, wall_left ? -0.6 : 0.6};  // wall is the line y = 0
     s.yaw_rad = wall_left ? 0.4 : -0.4;
@@ -454,16 +487,16 @@ TEST(WallFollower2D, ClosedLoopSettlesAtTheDesiredDistanceOnEitherSide) {
   }
 }
 
-TEST(WallFollower2D, TexturelessSamplesSwitchToTheSectionThreeForm) {
+TEST(WallLaw2D, TexturelessSamplesSwitchToTheSectionThreeForm) {
   // A textureless stretch of wall: the rays that hit it measure nothing. With
   // kRequireBoth, kappa is missing at those bearings and their antipodes; mu from the
   // fit is still exact, so q must equal the Section 3 q of the exact lambda on that
   // kappa mask, summed here independently as eq (7) restricted to delta.
   constexpr double kTol = 1e-12;
   const BearingGrid grid(80);
-  WallFollower2DParams p = NoDistance(WallSide::kLeft);
+  WallLaw2DParams p = NoDistance(WallSide::kLeft);
   p.derivative_form = DerivativeForm::kPaperTan;
-  const WallFollower2D wf(p);
+  const WallLaw2D wf(p);
   for (double theta : {0.2, 0.9, -0.5}) {
     CircleFlow f = SingleWallCircleFlow(grid, theta, 1.3);
     for (std::size_t i = 0; i < grid.size(); ++i) {
@@ -492,9 +525,9 @@ TEST(WallFollower2D, TexturelessSamplesSwitchToTheSectionThreeForm) {
   }
 }
 
-TEST(WallFollower2D, NoUsableFlowGivesNoCommand) {
+TEST(WallLaw2D, NoUsableFlowGivesNoCommand) {
   const BearingGrid grid(80);
-  const WallFollower2D wf(WallFollower2DParams{});
+  const WallLaw2D wf(WallLaw2DParams{});
   CircleFlow none = SingleWallCircleFlow(grid, 0.3, 1.0);
   std::fill(none.valid.begin(), none.valid.end(), 0);
   Command2D c = wf.Update(none);
@@ -510,27 +543,27 @@ TEST(WallFollower2D, NoUsableFlowGivesNoCommand) {
   EXPECT_DOUBLE_EQ(c.usable_fraction, 1.0);
 }
 
-TEST(WallFollower2D, YawRateIsClamped) {
+TEST(WallLaw2D, YawRateIsClamped) {
   const BearingGrid grid(80);
-  WallFollower2DParams p = NoDistance(WallSide::kLeft);
+  WallLaw2DParams p = NoDistance(WallSide::kLeft);
   p.steering_gain = 10.0;
   p.max_yaw_rate_rad_per_s = 0.25;
-  const WallFollower2D wf(p);
+  const WallLaw2D wf(p);
   const Command2D c = wf.Update(SingleWallCircleFlow(grid, 1.0, 1.0));
   EXPECT_LT(c.q, -0.1);
   EXPECT_EQ(c.yaw_rate_rad_per_s, -0.25);
 }
 
-TEST(WallFollower2D, BadParametersThrowNamingThem) {
-  auto expect_throw_naming = [](WallFollower2DParams p, const std::string& name) {
+TEST(WallLaw2D, BadParametersThrowNamingThem) {
+  auto expect_throw_naming = [](WallLaw2DParams p, const std::string& name) {
     try {
-      WallFollower2D wf(p);
+      WallLaw2D wf(p);
       ADD_FAILURE() << "no throw for " << name;
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
   };
-  WallFollower2DParams p;
+  WallLaw2DParams p;
   p.mu_ref_per_s = -1.0;
   expect_throw_naming(p, "mu_ref_per_s");
   p = {};
@@ -588,8 +621,7 @@ TEST(KappaBelievedWall, DropsPairsWhoseMissingMemberHitTheBelievedWall) {
   const BearingGrid grid(80);
   const double v = 0.5, yl = 1.0, yr = 3.0, yaw = 0.15;
   const CircleFlow f = masked::CorridorFlow(grid, 0.0, yaw, v, yl, yr, -1.0, 2.0, true, false);
-  const WallBelief2D belief{true, yaw, v / yl};
-  const ExtendedFlow b = Kappa(f, AntipodePolicy::kBelievedWall, &belief);
+  const ExtendedFlow b = Kappa(f, AntipodePolicy::kBelievedWall, yaw);
   const ExtendedFlow o = Kappa(f, AntipodePolicy::kOneSided);
   std::size_t dropped = 0;
   for (std::size_t i = 0; i < grid.size(); ++i) {
@@ -609,7 +641,7 @@ TEST(KappaBelievedWall, DropsPairsWhoseMissingMemberHitTheBelievedWall) {
   }
   EXPECT_GT(dropped, 0u);
   // Without a belief it is kOneSided, bit for bit.
-  const ExtendedFlow nb = Kappa(f, AntipodePolicy::kBelievedWall, nullptr);
+  const ExtendedFlow nb = Kappa(f, AntipodePolicy::kBelievedWall, std::nullopt);
   EXPECT_EQ(nb.kappa, o.kappa);
   EXPECT_EQ(nb.valid, o.valid);
 }
@@ -625,8 +657,8 @@ TEST(KappaBelievedWall, KeepsTheOneSidedSumWhereTheMissingRayEscaped) {
     for (std::size_t i = 0; i < grid.size(); ++i) {
       if (!(std::sin(grid.alpha_rad(i) + theta) > 0)) f.valid[i] = 0;  // sky
     }
-    const WallBelief2D belief{true, theta + 0.2, 0.6};  // a belief need not be exact
-    const ExtendedFlow b = Kappa(f, AntipodePolicy::kBelievedWall, &belief);
+    const double believed_theta = theta + 0.2;  // a belief need not be exact
+    const ExtendedFlow b = Kappa(f, AntipodePolicy::kBelievedWall, believed_theta);
     for (std::size_t i = 0; i < grid.size(); ++i) {
       const double a = grid.alpha_rad(i);
       // Pairs whose wall ray lies within 0.2 rad of the arc's ends may be dropped
@@ -670,79 +702,7 @@ TEST(FitSingleWall, ExactOnAnyMaskAndCoverageIsOneOnTheFullCircle) {
   EXPECT_LT(FitSingleWall(grid, narrow).coverage, 0.02);
 }
 
-TEST(PropagateBelief, TracksTheUnicycleBesideAStraightWall) {
-  // Independent reference: the exact-arc unicycle (control/unicycle.h) in the world,
-  // wall y = 0 on the left of a vehicle heading +x at y = -d0: theta = yaw, d = -y.
-  constexpr double kTol = 1e-9;  // both integrate the same arc exactly; rounding over 400 steps
-  const double v = 0.5, dt = 0.05;
-  const Unicycle uni(v);
-  for (double omega : {0.0, 0.3, -0.8}) {
-    UnicycleState s;
-    s.p_W = {0.0, -1.5};
-    s.yaw_rad = 0.2;
-    WallBelief2D b{true, 0.2, v / 1.5};
-    for (int k = 0; k < 40; ++k) {
-      s = uni.Step(s, omega, dt);
-      b = PropagateBelief(b, omega, v, dt);
-    }
-    EXPECT_NEAR(v / b.mu_per_s, -s.p_W.y(), kTol) << "omega=" << omega;
-    EXPECT_NEAR(std::remainder(b.theta_rad - s.yaw_rad, 2 * kPi), 0.0, kTol);
-  }
-  const WallBelief2D none{};
-  EXPECT_FALSE(PropagateBelief(none, 0.1, v, dt).valid);
-}
-
-TEST(WallFollower2D, TooLittleDataSteersOnTheBelievedWallsClosedForm) {
-  // The followed wall is masked except within 20 deg of the heading and the tail:
-  // coverage ~3e-3 < 0.3, so the command is eq (7) on the believed wall's full flow,
-  // i.e. the closed form q(theta_b; theta_r) with theta_r = atan(k (mu_r - mu_b)).
-  constexpr double kTol = 1e-12;  // the 80-point rule integrates eq (7) exactly here
-  const BearingGrid grid(80);
-  WallFollower2DParams p;
-  p.side = WallSide::kLeft;
-  p.derivative_form = DerivativeForm::kPaperTan;
-  p.mu_ref_per_s = 0.5;
-  p.min_fit_coverage = 0.3;
-  const WallFollower2D wf(p);
-  CircleFlow f = SingleWallCircleFlow(grid, 0.1, 0.5);
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(20 * kPi / 180)) f.valid[i] = 0;
-  }
-  const WallBelief2D belief{true, 0.25, 0.4};
-  const Command2D c = wf.Update(f, &belief);
-  ASSERT_TRUE(c.held);
-  ASSERT_TRUE(c.flow_available);
-  EXPECT_NEAR(c.mu_per_s, 0.4, kTol);
-  const double theta_r = std::atan(p.gain_k_s * (0.5 - 0.4));
-  EXPECT_NEAR(c.theta_ref_rad, theta_r, kTol);
-  EXPECT_NEAR(c.q, QClosedForm(0.25, theta_r), kTol);
-  EXPECT_LT(c.fit.coverage, 0.02) << "the measured fit is reported";
-  // The belief is not replaced by a held step; with full data it is the new fit.
-  EXPECT_EQ(wf.NextBelief(c, belief).theta_rad, belief.theta_rad);
-  const Command2D full = wf.Update(SingleWallCircleFlow(grid, 0.1, 0.5), &belief);
-  EXPECT_FALSE(full.held);
-  const WallBelief2D next = wf.NextBelief(full, belief);
-  EXPECT_NEAR(next.theta_rad, 0.1, kTol);
-  EXPECT_NEAR(next.mu_per_s, 0.5, kTol);
-  // Without a belief (or with min_fit_coverage 0) the measured flow is used as before.
-  EXPECT_FALSE(wf.Update(f).held);
-}
-
-
-TEST(MuFloorAfter, IsTheMuOfFlyingStraightAwayFromTheWall) {
-  // The fastest the distance to a wall can grow is v (flying straight away from it):
-  // d' = d + v dt, so the floor is exactly v / (d + v dt).
-  constexpr double kRel = 1e-15;
-  for (double v : {0.3, 1.0}) {
-    for (double d : {0.4, 2.0, 9.0}) {
-      EXPECT_NEAR(MuFloorAfter(v / d, 0.05), v / (d + v * 0.05), kRel * v / d);
-    }
-  }
-  EXPECT_EQ(MuFloorAfter(0.0, 0.05), 0.0);
-  EXPECT_EQ(MuFloorAfter(-1.0, 0.05), 0.0);
-}
-
-TEST(WallFollower2D, RegulationUsesTheBoundedMuAndOptionallyNormalisesByIt) {
+TEST(WallLaw2D, RegulationUsesTheFloorAndOptionallyNormalisesByIt) {
   // A wall 4 m away measured (mu = 0.125) where the floor says at most 1.05 m
   // (mu >= 0.476): theta_r must come from the floor; with lambda_on_regulated_mu,
   // lambda = kappa / floor enters eq (7) (EvaluateReference, itself checked against
@@ -750,366 +710,29 @@ TEST(WallFollower2D, RegulationUsesTheBoundedMuAndOptionallyNormalisesByIt) {
   constexpr double kTol = 1e-12;
   const BearingGrid grid(80);
   const double mu = 0.125, floor = 0.5 / 1.05;
-  WallFollower2DParams p;
+  WallLaw2DParams p;
   p.side = WallSide::kLeft;
   p.mu_ref_per_s = 0.5;
-  p.limit_mu_drop = true;
+  const WallLaw2D law(p);
   const CircleFlow f = SingleWallCircleFlow(grid, 0.2, mu);
-  WallBelief2D b;
-  b.mu_floor_per_s = floor;
+  const ExtendedFlow k = Kappa(f, AntipodePolicy::kRequireBoth);
+  const SingleWallFit fit = FitSingleWall(grid, k);
   for (bool normalise : {false, true}) {
-    p.lambda_on_regulated_mu = normalise;
-    const WallFollower2D wf(p);
-    const Command2D c = wf.Update(f, &b);
+    const Command2D c = law.Steer(grid, k, fit, WallSide::kLeft, LawModifiers{floor, normalise});
     EXPECT_NEAR(c.mu_per_s, mu, kTol);
     EXPECT_NEAR(c.mu_regulation_per_s, floor, kTol);
     const double theta_r = std::atan(p.gain_k_s * (0.5 - floor));
     EXPECT_NEAR(c.theta_ref_rad, theta_r, kTol);
-    const ExtendedFlow k = Kappa(f, AntipodePolicy::kRequireBoth);
     std::vector<double> lambda(grid.size());
     for (std::size_t i = 0; i < grid.size(); ++i) lambda[i] = k.kappa[i] / (normalise ? floor : mu);
     const CostAndCommand ref = EvaluateReference(grid, lambda, k.valid, theta_r,
                                                  p.derivative_form, p.tan_regularization);
     EXPECT_NEAR(c.q, ref.q, kTol) << "normalise=" << normalise;
-    // Without the bound the measured mu regulates.
-    p.limit_mu_drop = false;
-    EXPECT_NEAR(WallFollower2D(p).Update(f, &b).mu_regulation_per_s, mu, kTol);
-    p.limit_mu_drop = true;
   }
-}
-
-
-TEST(WallFollower2D, FarWallFitKeepsTheBelievedSideAndBelief) {
-  // A wall on the right, parallel (theta = pi), measured at mu = 0.1 (5 m at v = 0.5)
-  // where the kinematic floor says the nearest surface is within 1.05 m (floor 0.476):
-  // 0.1 < 0.5 * 0.476, so the fit is of a farther wall and the side switch, which on
-  // this flow alone picks the right (E_left - E_right = (3 pi / 2) mu^2/mu^2 > 0, the
-  // SwitchingPicksTheSideOfTheWall closed form), keeps the believed left side.
-  const BearingGrid grid(80);
-  WallFollower2DParams p;
-  p.mu_ref_per_s = 0.5;
-  p.limit_mu_drop = true;
-  p.far_fit_ratio = 0.5;
-  const WallFollower2D wf(p);
-  const CircleFlow f = SingleWallCircleFlow(grid, kPi, 0.1);
-  WallBelief2D b{true, 0.05, 0.5};
-  b.mu_floor_per_s = 0.5 / 1.05;
-  b.side = WallSide::kLeft;
-  const Command2D c = wf.Update(f, &b);
-  EXPECT_TRUE(c.far_fit);
-  EXPECT_FALSE(c.held);
-  EXPECT_EQ(c.side, WallSide::kLeft);
-  EXPECT_TRUE(c.flow_available);
-  // The far fit does not replace the belief (the wall followed went unmeasured).
-  const WallBelief2D next = wf.NextBelief(c, b);
-  EXPECT_EQ(next.theta_rad, b.theta_rad);
-  EXPECT_EQ(next.mu_per_s, b.mu_per_s);
-  EXPECT_EQ(next.side, WallSide::kLeft);
-  // Without a believed side, or with the fit consistent with the floor (mu = 0.3 >
-  // 0.5 * 0.476), the switch is free and picks the right.
-  WallBelief2D no_side = b;
-  no_side.side = WallSide::kAuto;
-  EXPECT_EQ(wf.Update(f, &no_side).side, WallSide::kRight);
-  const Command2D near = wf.Update(SingleWallCircleFlow(grid, kPi, 0.3), &b);
-  EXPECT_FALSE(near.far_fit);
-  EXPECT_EQ(near.side, WallSide::kRight);
-  EXPECT_EQ(wf.NextBelief(near, b).side, WallSide::kRight);
-  // Off (ratio 0): the paper's switch.
-  p.far_fit_ratio = 0.0;
-  EXPECT_EQ(WallFollower2D(p).Update(f, &b).side, WallSide::kRight);
-}
-
-TEST(WallFollower2D, LowCoverageKeepsTheBelievedSide) {
-  // The right-hand wall seen only within 50 deg of the heading and the tail (the
-  // Section 3 usable set: alpha in 40..50 deg and its images; the fit's coverage, the
-  // least eigenvalue of the sin^4 / sin^2 cos^2 Gram matrix on those arcs over pi/4,
-  // is 0.34, against 1 on the full circle): below side_hold_coverage = 0.5 the believed
-  // left side is kept; with full data the switch picks the right.
-  const BearingGrid grid(80);
-  WallFollower2DParams p;
-  p.distance_control = false;
-  p.side_hold_coverage = 0.5;
-  const WallFollower2D wf(p);
-  CircleFlow f = SingleWallCircleFlow(grid, kPi - 0.1, 0.5);
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(50 * kPi / 180)) f.valid[i] = 0;
-  }
-  WallBelief2D b{true, 0.1, 0.5};
-  b.side = WallSide::kLeft;
-  const Command2D free = WallFollower2D(NoDistance(WallSide::kAuto)).Update(f);
-  ASSERT_TRUE(free.flow_available);
-  ASSERT_EQ(free.side, WallSide::kRight) << "the unconstrained switch on the thin data";
-  const Command2D c = wf.Update(f, &b);
-  ASSERT_LT(c.fit.coverage, 0.5);
-  EXPECT_EQ(c.side, WallSide::kLeft);
-  EXPECT_DOUBLE_EQ(c.theta_ref_rad, 0.0);
-  EXPECT_EQ(wf.Update(SingleWallCircleFlow(grid, kPi - 0.1, 0.5), &b).side, WallSide::kRight);
-}
-
-TEST(WallFollower2D, NoDataSteersOnTheBelievedWallAwayFromIt) {
-  // Nothing measured; the belief: the left wall at d = 1 m (mu_b = 0.5 = mu_r, so
-  // theta_r = 0) approached at theta_b = 0.6 rad. The command is eq (7) on the
-  // believed wall's flow, i.e. the closed form q(0.6; 0) = (pi/4)(sin 1.2 - 3 sin 0.6)
-  // < 0: a right turn, away from the wall. Without the option: q = 0 (straight on).
-  constexpr double kTol = 1e-12;  // the 80-point rule integrates eq (7) exactly here
-  const BearingGrid grid(80);
-  WallFollower2DParams p;
-  p.derivative_form = DerivativeForm::kPaperTan;
-  p.mu_ref_per_s = 0.5;
-  p.no_data = NoDataAction::kBelievedWall;
-  CircleFlow f(80);
-  std::fill(f.valid.begin(), f.valid.end(), std::uint8_t{0});
-  WallBelief2D b{true, 0.6, 0.5};
-  b.side = WallSide::kLeft;
-  const Command2D c = WallFollower2D(p).Update(f, &b);
-  ASSERT_TRUE(c.held);
-  ASSERT_TRUE(c.flow_available);
-  EXPECT_EQ(c.side, WallSide::kLeft);
-  EXPECT_NEAR(c.theta_ref_rad, 0.0, kTol);
-  EXPECT_NEAR(c.q, kPi / 4 * (std::sin(1.2) - 3 * std::sin(0.6)), kTol);
-  EXPECT_LT(c.yaw_rate_rad_per_s, 0.0);
-  p.no_data = NoDataAction::kStraight;
-  const Command2D off = WallFollower2D(p).Update(f, &b);
-  EXPECT_FALSE(off.flow_available);
-  EXPECT_EQ(off.q, 0.0);
-}
-
-
-TEST(WallFollower2D, NoDataFitSteersOnTheValidSamplesWithoutQuarterTurnPartners) {
-  // The left wall approached at theta = 0.6, seen only within 20 deg of the heading and
-  // the tail: no bearing has its quarter-turn partner, so the Section 3 usable set is
-  // empty. kModelFit steers on the single-wall fit of those samples, exact for one wall:
-  // q = -int_valid (lambda - lambda_r) d lambda / d theta da with lambda = sin a sin(a + t),
-  // d lambda / d theta = sin a cos(a + t) (EQUATIONS.md (4)), by the grid rule.
-  const BearingGrid grid(80);
-  const double theta = 0.6;
-  CircleFlow f = SingleWallCircleFlow(grid, theta, 0.5);
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(20 * kPi / 180)) f.valid[i] = 0;
-  }
-  WallFollower2DParams p;
-  p.side = WallSide::kLeft;
-  p.mu_ref_per_s = 0.5;  // mu = mu_r: theta_r = 0
-  const Command2D straight = WallFollower2D(p).Update(f);
-  ASSERT_FALSE(straight.flow_available);
-  ASSERT_EQ(straight.usable_fraction, 0.0);
-  p.no_data = NoDataAction::kModelFit;
-  const Command2D c = WallFollower2D(p).Update(f);
-  ASSERT_TRUE(c.flow_available);
-  EXPECT_FALSE(c.held);
-  double q = 0;
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    if (!f.valid[i]) continue;
-    const double a = grid.alpha_rad(i);
-    q -= (std::sin(a) * std::sin(a + theta) - std::sin(a) * std::sin(a)) * std::sin(a) *
-         std::cos(a + theta) * grid.step_rad();
-  }
-  // Tolerance: the fit is exact up to rounding in the normal equations (1e-12 relative).
-  EXPECT_NEAR(c.q, q, 1e-12);
-  EXPECT_LT(c.q, 0.0) << "a right turn, away from the wall on the left";
-}
-
-// ------------------------------------------------- Fix 4: blind, never close in
-
-// The away-only law with no data: the believed wall's eq (7) on its full-circle flow
-// (the closed form QClosedForm) with the reference capped at parallel (theta_r =
-// min(atan(k (mu_r - mu_b)), 0) on the left), applied only where it turns away.
-TEST(WallFollower2D, NoDataAwayTurnsAwayFromTheBelievedWallAndNeverTowardIt) {
-  constexpr double kTol = 1e-12;  // the 80-point rule integrates eq (7) exactly here
-  const BearingGrid grid(80);
-  WallFollower2DParams p;
-  p.derivative_form = DerivativeForm::kPaperTan;
-  p.mu_ref_per_s = 0.5;
-  p.steering_gain = 1.5;
-  p.no_data = NoDataAction::kAwayFromBelief;
-  const WallFollower2D wf(p);
-  CircleFlow none(80);
-  std::fill(none.valid.begin(), none.valid.end(), std::uint8_t{0});
-  const auto update = [&](double theta_b, double mu_b, WallSide side) {
-    WallBelief2D b{true, theta_b, mu_b};
-    b.side = side;
-    return wf.Update(none, &b);
-  };
-  // Closing on the left wall at 0.6 rad, at the desired distance: the law's right turn.
-  const Command2D closing = update(0.6, 0.5, WallSide::kLeft);
-  EXPECT_TRUE(closing.guarded);
-  EXPECT_FALSE(closing.flow_available) << "nothing was measured";
-  EXPECT_NEAR(closing.q, QClosedForm(0.6, 0.0), kTol);
-  EXPECT_NEAR(closing.yaw_rate_rad_per_s, 1.5 * QClosedForm(0.6, 0.0), kTol);
-  EXPECT_LT(closing.yaw_rate_rad_per_s, 0.0);
-  // Heading away from it and too far (mu_b = 0.25 < mu_r): the paper's law would close
-  // in (QClosedForm(-0.3, atan 0.25) > 0); blind, the vehicle flies straight on.
-  ASSERT_GT(QClosedForm(-0.3, std::atan(0.25)), 0.0);
-  const Command2D away = update(-0.3, 0.25, WallSide::kLeft);
-  EXPECT_TRUE(away.guarded);
-  EXPECT_EQ(away.yaw_rate_rad_per_s, 0.0);
-  // Parallel but too near (mu_b = 1 = 2 mu_r): theta_r = atan(-0.5), a right turn.
-  const Command2D near = update(0.0, 1.0, WallSide::kLeft);
-  EXPECT_NEAR(near.q, QClosedForm(0.0, std::atan(-0.5)), kTol);
-  EXPECT_LT(near.yaw_rate_rad_per_s, 0.0);
-  // The mirror image on the right (heading pi - theta, eq (7) odd under the reflection):
-  // closing on a right wall turns left by the same rate.
-  const Command2D right = update(kPi - 0.6, 0.5, WallSide::kRight);
-  EXPECT_NEAR(right.yaw_rate_rad_per_s, -1.5 * QClosedForm(0.6, 0.0), kTol);
-  // Without a side or a belief there is nothing to turn away from: q = 0.
-  EXPECT_EQ(update(0.6, 0.5, WallSide::kAuto).yaw_rate_rad_per_s, 0.0);
-  EXPECT_EQ(wf.Update(none).yaw_rate_rad_per_s, 0.0);
-}
-
-TEST(WallFollower2D, ThinFitsDoNotReplaceTheBelief) {
-  // The left wall seen only within 50 deg of the heading and the tail (fit coverage 0.34,
-  // see LowCoverageKeepsTheBelievedSide): with belief_min_coverage 0.5 the
-  // belief stays the previous one; a full-circle fit replaces it (exact for one wall).
-  constexpr double kTol = 1e-12;  // the fit is exact up to rounding
-  const BearingGrid grid(80);
-  CircleFlow thin = SingleWallCircleFlow(grid, 0.2, 0.5);
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    if (std::abs(std::sin(grid.alpha_rad(i))) > std::sin(50 * kPi / 180)) thin.valid[i] = 0;
-  }
-  WallFollower2DParams p;
-  p.side = WallSide::kLeft;
-  p.belief_min_coverage = 0.5;
-  const WallFollower2D wf(p);
-  WallBelief2D previous{true, 0.05, 0.4};
-  previous.side = WallSide::kLeft;
-  const Command2D c = wf.Update(thin, &previous);
-  ASSERT_TRUE(c.flow_available);
-  ASSERT_TRUE(c.fit.ok);
-  ASSERT_LT(c.fit.coverage, 0.5);
-  EXPECT_NEAR(c.fit.theta_rad, 0.2, kTol) << "the thin fit itself is exact";
-  const WallBelief2D kept = wf.NextBelief(c, previous);
-  EXPECT_EQ(kept.theta_rad, previous.theta_rad);
-  EXPECT_EQ(kept.mu_per_s, previous.mu_per_s);
-  const WallBelief2D next = wf.NextBelief(wf.Update(SingleWallCircleFlow(grid, 0.2, 0.5), &previous), previous);
-  EXPECT_NEAR(next.theta_rad, 0.2, kTol);
-  EXPECT_NEAR(next.mu_per_s, 0.5, kTol);
-}
-
-// A command carrying only a fit, as Update returns with flow available.
-Command2D FitCommand(double theta_rad, double mu_per_s, double coverage) {
-  Command2D c;
-  c.flow_available = true;
-  c.side = WallSide::kLeft;
-  c.fit.ok = true;
-  c.fit.theta_rad = theta_rad;
-  c.fit.mu_per_s = mu_per_s;
-  c.fit.coverage = coverage;
-  return c;
-}
-
-TEST(BeliefFilter, IsTheInformationWeightedMeanOfTheFitsOverTheExactMotion) {
-  // Beside a straight wall (the exact-arc unicycle, wall y = 0 on the left: theta =
-  // yaw, d = -y), fits = truth + Gaussian noise of sigma / sqrt(coverage), coverage
-  // random in [0.1, 1]. Without drift theta is a linear-Gaussian problem whose optimal
-  // variance from theta's fits alone has the closed form 1 / sum(coverage_k / sigma^2),
-  // which the filter's may only undercut (the 1/mu fits add information through the
-  // motion); its actual errors over 400 trials must have the variance it reports.
-  const double v = 0.5, dt = 0.05, sigma = 0.105;
-  constexpr int kSteps = 200, kTrials = 400;
-  // Mean of kTrials squared errors over their variance: chi^2 / n, sd sqrt(2 / n) = 0.07.
-  constexpr double kNeesTol = 0.25;
-  WallFollower2DParams p;
-  p.belief_filter = true;
-  p.belief_filter_params.theta_drift_rad_per_sqrt_s = 0.0;
-  p.belief_filter_params.inv_mu_drift_s_per_sqrt_s = 0.0;
-  p.belief_filter_params.gate_sigmas = 100.0;  // Gaussian fits never leave it.
-  const WallFollower2D wf(p);
-  const Unicycle uni(v);
-  std::mt19937 rng(7);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> uniform(0.1, 1.0);
-  double nees = 0.0, sq_theta = 0.0, sq_inv_mu = 0.0, first_sq_theta = 0.0, inv_mu_var = 0.0;
-  for (int trial = 0; trial < kTrials; ++trial) {
-    UnicycleState s;
-    s.p_W = {0.0, -1.5};
-    s.yaw_rad = -0.6;  // Weaving: theta = -0.6 cos(t / 2), d within 1.5 +- 0.6 m.
-    WallBelief2D b{};
-    double information = 0.0;
-    for (int k = 0; k < kSteps; ++k) {
-      const double coverage = uniform(rng);
-      const double d = -s.p_W.y();
-      const double theta_fit = s.yaw_rad + sigma / std::sqrt(coverage) * gauss(rng);
-      const double inv_mu_fit = d / v * (1.0 + 0.07 / std::sqrt(coverage) * gauss(rng));
-      b = wf.NextBelief(FitCommand(WrapTwoPi(theta_fit), 1.0 / inv_mu_fit, coverage), b);
-      if (k == 0) first_sq_theta += Sq(WrapPi(b.theta_rad - s.yaw_rad));
-      information += coverage / (sigma * sigma);
-      // theta's fits alone give 1 / information; 1/mu's, correlated with theta
-      // through the motion, can only add to it.
-      ASSERT_LE(b.theta_var_rad2, (1.0 + 1e-12) / information) << "step " << k;
-      if (k == 0) {
-        ASSERT_NEAR(b.theta_var_rad2, 1.0 / information, 1e-12 / information);
-      }
-      const double omega = 0.3 * std::sin(0.5 * k * dt);
-      s = uni.Step(s, omega, dt);
-      b = PropagateBelief(b, omega, v, dt, p.belief_filter_params);
-    }
-    const double e = WrapPi(b.theta_rad - s.yaw_rad);
-    nees += e * e / b.theta_var_rad2;
-    sq_theta += e * e;
-    sq_inv_mu += Sq(1.0 / b.mu_per_s - (-s.p_W.y()) / v);
-    inv_mu_var += b.inv_mu_var_s2;
-  }
-  EXPECT_NEAR(nees / kTrials, 1.0, kNeesTol) << "errors consistent with the reported variance";
-  // 200 fits of mean coverage 0.55: the error is about sigma / 10, one fit's sigma / 0.74.
-  EXPECT_LT(std::sqrt(sq_theta / kTrials), 0.15 * std::sqrt(first_sq_theta / kTrials));
-  // 1/mu: the drift of d through theta is linearised, so only the size is checked.
-  EXPECT_NEAR(std::sqrt(sq_inv_mu / kTrials), std::sqrt(inv_mu_var / kTrials),
-              0.2 * std::sqrt(inv_mu_var / kTrials));
-}
-
-TEST(BeliefFilter, PropagationGrowsTheVariancesByTheDriftAndMovesAsTheUnfilteredBelief) {
-  constexpr double kTol = 1e-15;
-  const double v = 0.5, dt = 0.05, omega = 0.4;
-  BeliefFilterParams noise;
-  WallBelief2D b{true, 0.3, 0.5};
-  b.theta_var_rad2 = 1e-3;
-  b.inv_mu_var_s2 = 2e-3;
-  const WallBelief2D plain = PropagateBelief(b, omega, v, dt);
-  const WallBelief2D filtered = PropagateBelief(b, omega, v, dt, noise);
-  EXPECT_EQ(filtered.theta_rad, plain.theta_rad);
-  EXPECT_EQ(filtered.mu_per_s, plain.mu_per_s);
-  EXPECT_NEAR(filtered.theta_var_rad2, 1e-3 + Sq(noise.theta_drift_rad_per_sqrt_s) * dt, kTol);
-  EXPECT_NEAR(filtered.inv_mu_var_s2,
-              2e-3 + Sq(std::cos(0.3) * dt) * 1e-3 + Sq(noise.inv_mu_drift_s_per_sqrt_s) * dt, kTol);
-  // A theta error e turns into a 1/mu error -cos(theta) dt e: the covariance that carries it.
-  EXPECT_NEAR(filtered.theta_inv_mu_cov_rad_s, -std::cos(0.3) * dt * 1e-3, kTol);
-  // An unfiltered belief (zero variances) stays unfiltered.
-  const WallBelief2D last_fit{true, 0.3, 0.5};
-  EXPECT_EQ(PropagateBelief(last_fit, omega, v, dt, noise).theta_var_rad2, 0.0);
-}
-
-TEST(BeliefFilter, RejectsAnOutlierAndRestartsOnAnotherWallOnlyAfterEnoughFitsInARow) {
-  WallFollower2DParams p;
-  p.belief_filter = true;
-  const WallFollower2D wf(p);
-  const BeliefFilterParams& f = p.belief_filter_params;
-  WallBelief2D b{};
-  for (int k = 0; k < 50; ++k) b = wf.NextBelief(FitCommand(0.1, 0.5, 1.0), b);
-  ASSERT_NEAR(b.theta_rad, 0.1, 1e-12);
-  ASSERT_NEAR(b.theta_var_rad2, Sq(f.theta_sigma_rad) / 50, 1e-12);
-  // The next wall, a quarter turn away, seen with full coverage: kept out of the mean,
-  // counted, and taken only at the reset_after-th fit in a row.
-  const double other = 0.1 + kPi / 2;
-  WallBelief2D c = b;
-  for (int k = 1; k < f.reset_after; ++k) {
-    c = wf.NextBelief(FitCommand(other, 0.8, 1.0), c);
-    EXPECT_EQ(c.theta_rad, b.theta_rad) << k;
-    EXPECT_EQ(c.rejected_in_a_row, k);
-  }
-  c = wf.NextBelief(FitCommand(other, 0.8, 1.0), c);
-  EXPECT_NEAR(c.theta_rad, other, 1e-12);
-  EXPECT_NEAR(c.mu_per_s, 0.8, 1e-12);
-  EXPECT_NEAR(c.theta_var_rad2, Sq(f.theta_sigma_rad), 1e-15);
-  EXPECT_EQ(c.rejected_in_a_row, 0);
-  // A fit inside the gate clears the count; thin fits outside it never restart.
-  WallBelief2D d = wf.NextBelief(FitCommand(other, 0.8, 1.0), b);
-  d = wf.NextBelief(FitCommand(0.1, 0.5, 1.0), d);
-  EXPECT_EQ(d.rejected_in_a_row, 0);
-  for (int k = 0; k < 3 * f.reset_after; ++k) {
-    d = wf.NextBelief(FitCommand(other, 0.8, 0.5 * f.reset_coverage), d);
-  }
-  EXPECT_NEAR(d.theta_rad, 0.1, 1e-12);
-  EXPECT_EQ(d.rejected_in_a_row, 0);
+  // Without a floor the measured mu regulates, and a floor below mu changes nothing.
+  EXPECT_NEAR(law.Steer(grid, k, fit, WallSide::kLeft).mu_regulation_per_s, mu, kTol);
+  EXPECT_EQ(law.Steer(grid, k, fit, WallSide::kLeft, LawModifiers{0.1, true}).q,
+            law.Steer(grid, k, fit, WallSide::kLeft).q);
 }
 
 }  // namespace

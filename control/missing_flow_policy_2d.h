@@ -1,0 +1,81 @@
+#pragma once
+/// \file
+/// The missing-flow policy: the third of the 2D controller's three parts
+/// (control/wall_controller_2d.h). What the controller does where the flow it needs
+/// was not measured (textureless surfaces, rays out of view): how kappa treats a pair
+/// with one member missing, the far-wall test, the side hold, the kinematic floor in
+/// the distance regulation, and what to steer on when nothing usable is left.
+/// Stateless: every decision is a function of the step's fit and the believed wall
+/// (control/wall_estimator_2d.h). docs/closed-loop.md, "The missing-flow policy".
+
+#include "control/wall_estimator_2d.h"
+#include "control/wall_law_2d.h"
+
+namespace wallflow::control {
+
+/// The command when the Section 3 usable set is empty (no bearing with lambda valid at
+/// alpha and alpha + pi/2, or no mu).
+/// kStraight: q = 0 (the paper; the vehicle flies on).
+/// kBelievedWall: with a valid belief, the law on the believed wall's exact
+///   full-circle flow (Command2D::held); else q = 0.
+enum class NoDataAction { kStraight, kBelievedWall };
+
+/// Parameters of MissingFlowPolicy2D; the defaults are the paper's controller (no
+/// reaction to missing flow beyond the Section 3 form). Units in the names.
+struct MissingFlowPolicy2DParams {
+  /// How kappa treats a pair with one member unmeasured; kBelievedWall uses the
+  /// believed wall's heading.
+  AntipodePolicy antipode_policy = AntipodePolicy::kRequireBoth;
+  /// Distance regulation on max(mu, WallBelief2D::mu_floor_per_s): a measured mu below
+  /// the kinematic floor is the nearest wall going unmeasured, not receding.
+  bool limit_mu_drop = false;
+  /// With limit_mu_drop: eq (3) normalised by that bounded mu as well.
+  bool lambda_on_regulated_mu = false;
+  /// The far-wall test: with a valid belief, a fit whose mu is below far_fit_ratio times
+  /// the kinematic floor describes a wall farther than the nearest surface can be, so
+  /// the nearest one is unmeasured: the Section 4 side switch keeps the belief's side
+  /// and the estimator does not take that fit (Command2D::far_fit). 0: off. In [0, 1].
+  double far_fit_ratio = 0.0;
+  /// Below this fit coverage the Section 4 side switch is not evaluated: the side stays
+  /// the belief's. 0: off. In [0, 1].
+  double side_hold_coverage = 0.0;
+  NoDataAction no_data = NoDataAction::kStraight;
+};
+
+/// The policy's decisions. Value type.
+class MissingFlowPolicy2D {
+ public:
+  /// Throws std::invalid_argument naming the first bad parameter and its value.
+  explicit MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params);
+
+  /// Eq (1) by antipode_policy (the believed wall's heading when `belief` is valid).
+  ExtendedFlow Kappa(const CircleFlow& flow, const WallBelief2D& belief) const;
+
+  /// The far-wall test on `fit` against the belief's kinematic floor (false when off,
+  /// without a valid belief or without a fit).
+  bool IsFarFit(const SingleWallFit& fit, const WallBelief2D& belief) const;
+
+  /// The side the law may use on the measured flow: `requested` (the law's side),
+  /// except that a requested kAuto becomes the belief's side when the belief has one
+  /// and the fit is of a farther wall (`far_fit`) or covers less than side_hold_coverage.
+  WallSide MeasuredSide(WallSide requested, const SingleWallFit& fit, bool far_fit,
+                        const WallBelief2D& belief) const;
+
+  /// The law's modifiers: the floor (limit_mu_drop) and the normalisation.
+  LawModifiers Modifiers(const WallBelief2D& belief) const;
+
+  /// Whether to steer on the believed wall: nothing usable was measured
+  /// (`measured_flow_available` false), NoDataAction::kBelievedWall, a valid belief.
+  bool SteersOnBelief(bool measured_flow_available, const WallBelief2D& belief) const;
+
+  /// The side for steering on the belief: the belief's when `requested` is kAuto and it
+  /// has one, else `requested`.
+  static WallSide BeliefSide(WallSide requested, const WallBelief2D& belief);
+
+  const MissingFlowPolicy2DParams& params() const { return params_; }
+
+ private:
+  MissingFlowPolicy2DParams params_;
+};
+
+}  // namespace wallflow::control
