@@ -22,13 +22,14 @@ int main() {
   Check(version() == EXPECTED_VERSION, "wallflow::version() is " + std::string(version()));
 
   // control: on the exact flow of a single wall on the left at theta = 0, mu =
-  // 0.5 1/s, the paper's law estimates mu and holds the heading (q = 0).
+  // 0.5 1/s, the paper's controller estimates mu and holds the heading (q = 0).
   const control::BearingGrid grid(80);
   const control::CircleFlow flow = control::SingleWallCircleFlow(grid, 0.0, 0.5);
-  control::WallFollower2DParams p;
+  control::WallLaw2DParams p;
   p.side = control::WallSide::kLeft;
   p.distance_control = false;
-  const control::Command2D k = control::WallFollower2D(p).Update(flow);
+  control::WallController2D controller(control::PresetParams(control::ControllerPreset::kPaper, p));
+  const control::Command2D k = controller.Step(flow, 0.0, 0.5, 0.05).command;
   Check(std::abs(k.mu_per_s - 0.5) < 1e-9, "mu of the single-wall flow is 0.5 1/s");
   Check(std::abs(k.q) < 1e-9, "q = 0 parallel to the wall at theta_r = 0");
 

@@ -11,7 +11,7 @@ function(run)
   endif()
 endfunction()
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
-foreach(f include/wallflow/wallflow.h include/wallflow/control/wall_follower_2d.h
+foreach(f include/wallflow/wallflow.h include/wallflow/control/wall_controller_2d.h
           include/wallflow/apps/sim/closed_loop.h lib/cmake/wallflow/wallflowConfig.cmake
           lib/cmake/wallflow/wallflowConfigVersion.cmake)
   if(NOT EXISTS ${prefix}/${f})
