@@ -319,9 +319,7 @@ void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const 
                  const vision::GyroLog& gyro, const FlowPass& pass, const std::vector<int>& taps,
                  const std::vector<cv::Point>& arrows, bool vision_derotation, const OutputDir& out,
                  VideoResult* result, RotationStats* stats) {
-  control::WallFollower2DParams fp = config.follower;
-  fp.antipode_policy = kRenderedSensorAntipodePolicy;
-  const control::WallFollower2D follower(fp);
+  control::WallController2D controller(control::PresetParams(config.preset, config.follower));
   const int W = rig.model.width(), H = rig.model.height();
   vision::PixelFlow sparse;
   sparse.flow_px_per_frame = cv::Mat(H, W, CV_32FC2, cv::Scalar(0, 0));
@@ -351,7 +349,10 @@ void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const 
     const Eigen::Vector3d w_C = vision_derotation && fit.ok ? fit.w_fit_C : gyro_C;
     s.gyro_w_WB_B = rig.R_BC * gyro_C;
     const control::CircleFlow circle = resampler.Resample(sparse, s.dt_s, rig.R_BC * w_C);
-    s.command = follower.Update(circle);
+    // The speed is not known from a clip; the estimator's dead reckoning of mu = v / d is
+    // the same for any v (d and the arc scale together), so a nominal 1 m/s stands in.
+    constexpr double kNominalSpeed_m_per_s = 1.0;
+    s.command = controller.Step(circle, (rig.R_BC * w_C).z(), kNominalSpeed_m_per_s, s.dt_s).command;
     s.valid_fraction = circle.valid_fraction();
     s.fit_ok = fit.ok;
     s.flow_w_C = fit.w_fit_C;
@@ -522,7 +523,7 @@ void WriteSummary(const VideoConfig& config, const VideoInputs& in, const vision
   j["span_s"] = {r.span_begin_s, r.span_end_s};
   j["flow_method"] = config.flow_method;
   j["bearings"] = config.circle.bearings;
-  j["antipode_policy"] = "one-sided (kRenderedSensorAntipodePolicy)";
+  j["controller_preset"] = control::ControllerPresetName(config.preset);
   j["time_offset"] = OffsetJson(r.offset);
   j["stabilisation"] = r.stabilisation.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(r.stabilisation);
   j["derotation"] = r.derotation;
