@@ -1,5 +1,5 @@
-// qcurve (as `wallflow qcurve`) and the 2D controller (as `wallflow sense`
-// steers): control::WallFollower2D on a circle flow.
+// qcurve (as `wallflow qcurve`) and the 2D controller every command steps
+// (control::WallController2D with its presets, as `wallflow sim`, `sense` and `video` do).
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
@@ -11,7 +11,7 @@
 #include "apps/io/parse.h"
 #include "apps/run/qcurve_run.h"
 #include "apps/sim/closed_loop.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_controller_2d.h"
 #include "python/bindings.h"
 
 namespace wallflow::python {
@@ -57,10 +57,9 @@ py::tuple QCurve(const py::object& theta_r, std::size_t bearings, const py::obje
                         py::array_t<double>(r.q.size(), r.q.data()));
 }
 
-control::WallFollower2DParams FollowerArgs(const std::string& side, bool distance_control,
-                                           double mu_ref, double gain_k, double steering_gain,
-                                           double max_yaw_rate) {
-  control::WallFollower2DParams p;
+control::WallLaw2DParams LawArgs(const std::string& side, bool distance_control, double mu_ref,
+                                 double gain_k, double steering_gain, double max_yaw_rate) {
+  control::WallLaw2DParams p;
   p.side = loop::ParseWallSide(side, "side");
   p.distance_control = distance_control;
   p.mu_ref_per_s = mu_ref;
@@ -83,8 +82,16 @@ py::dict CommandDict(const control::Command2D& k) {
   return d;
 }
 
-py::dict Update(const control::WallFollower2D& follower, const py::array_t<double>& flow,
-                const py::object& valid) {
+py::dict BeliefDict(const control::WallBelief2D& b) {
+  py::dict d;
+  d["valid"] = b.valid;
+  d["theta"] = b.theta_rad;
+  d["mu"] = b.mu_per_s;
+  d["side"] = loop::WallSideName(b.side);
+  return d;
+}
+
+control::CircleFlow FlowArg(const py::array_t<double>& flow, const py::object& valid) {
   if (flow.ndim() != 1) {
     throw std::invalid_argument(fmt::format("flow: expected a 1-D array of N bearings, got {} dimensions",
                                             flow.ndim()));
@@ -100,12 +107,20 @@ py::dict Update(const control::WallFollower2D& follower, const py::array_t<doubl
     }
     for (std::size_t i = 0; i < n; ++i) f.valid[i] = v.data()[i] ? 1 : 0;
   }
-  control::Command2D k;
+  return f;
+}
+
+py::dict Step(control::WallController2D& controller, const py::array_t<double>& flow,
+              const py::object& valid, double yaw_rate, double speed, double dt) {
+  const control::CircleFlow f = FlowArg(flow, valid);
+  control::ControlStep2D step;
   {
     py::gil_scoped_release release;
-    k = follower.Update(f);
+    step = controller.Step(f, yaw_rate, speed, dt);
   }
-  return CommandDict(k);
+  py::dict d = CommandDict(step.command);
+  d["belief"] = BeliefDict(step.belief);
+  return d;
 }
 
 }  // namespace
@@ -126,25 +141,34 @@ void AddControl(py::module_& m) {
     return a;
   }, py::arg("n") = 80, "The bearings alpha_i = 2 pi (i + 1/2) / N (rad) a circle flow is sampled at.");
 
-  py::class_<control::WallFollower2D>(
-      m, "WallFollower2D",
-      "The paper's 2D wall follower (control::WallFollower2D) with the project's default\n"
-      "estimators, as `wallflow sense` steers: a pure function of one circle flow.")
-      .def(py::init([](const std::string& side, bool distance_control, double mu_ref, double gain_k,
-                       double steering_gain, double max_yaw_rate) {
-             return control::WallFollower2D(
-                 FollowerArgs(side, distance_control, mu_ref, gain_k, steering_gain, max_yaw_rate));
+  py::class_<control::WallController2D>(
+      m, "WallController2D",
+      "The 2D wall-following controller every command steps (control::WallController2D): the\n"
+      "paper's law, a wall estimator that keeps the believed wall between steps, and a\n"
+      "missing-flow policy, with the presets 'paper' (the paper's controller) and 'robust'\n"
+      "(for flow measured through a camera). Holds the believed wall: one instance per vehicle.")
+      .def(py::init([](const std::string& preset, const std::string& side, bool distance_control,
+                       double mu_ref, double gain_k, double steering_gain, double max_yaw_rate) {
+             return control::WallController2D(control::PresetParams(
+                 control::ParseControllerPreset(preset, "preset"),
+                 LawArgs(side, distance_control, mu_ref, gain_k, steering_gain, max_yaw_rate)));
            }),
-           py::arg("side") = "auto", py::arg("distance_control") = true, py::arg("mu_ref") = 1.0,
-           py::arg("gain_k") = 1.0, py::arg("steering_gain") = 1.0, py::arg("max_yaw_rate") = 0.0,
-           "side: left, right or auto (the smaller E); mu_ref = v / d_desired (1/s); gain_k (s) of\n"
-           "theta_r = atan(k (mu_ref - mu)); yaw rate = steering_gain * q, limited to max_yaw_rate\n"
-           "(rad/s, 0: none).")
-      .def("update", &Update, py::arg("flow"), py::arg("valid") = py::none(),
-           "flow: translational flow (rad/s, anticlockwise positive) at the N bearings of\n"
-           "wallflow.bearings(N); valid: N booleans (False: not measured). Returns the command:\n"
-           "yaw_rate (rad/s), q, mu (1/s), theta_r (rad), cost (E), side, usable_fraction,\n"
-           "flow_available.");
+           py::arg("preset") = "robust", py::arg("side") = "auto", py::arg("distance_control") = true,
+           py::arg("mu_ref") = 1.0, py::arg("gain_k") = 1.0, py::arg("steering_gain") = 1.0,
+           py::arg("max_yaw_rate") = 0.0,
+           "preset: paper or robust; side: left, right or auto (the smaller E); mu_ref = v /\n"
+           "d_desired (1/s); gain_k (s) of theta_r = atan(k (mu_ref - mu)); yaw rate =\n"
+           "steering_gain * q, limited to max_yaw_rate (rad/s, 0: none).")
+      .def("step", &Step, py::arg("flow"), py::arg("valid") = py::none(), py::arg("yaw_rate") = 0.0,
+           py::arg("speed") = 1.0, py::arg("dt") = 0.05,
+           "One control step. flow: translational flow (rad/s, anticlockwise positive) at the N\n"
+           "bearings of wallflow.bearings(N), measured over the dt (s) that just ended, in which\n"
+           "the vehicle turned at yaw_rate (rad/s, its gyro's mean) at speed (m/s); valid: N\n"
+           "booleans (False: not measured). Returns the command: yaw_rate (rad/s), q, mu (1/s),\n"
+           "theta_r (rad), cost (E), side, usable_fraction, flow_available, and the believed wall\n"
+           "it was computed with (belief: valid, theta, mu, side).")
+      .def_property_readonly("belief", [](const control::WallController2D& c) { return BeliefDict(c.belief()); },
+                             "The believed wall after the last step.");
 }
 
 }  // namespace wallflow::python

@@ -39,9 +39,12 @@ def circle_flow(flow):
 
 measured, true_circle = circle_flow(flow_px), circle_flow(truth)
 valid = np.isfinite(measured)
-follower = wallflow.WallFollower2D(side="auto", mu_ref=speed / 1.0, steering_gain=2.0)
-command = follower.update(np.where(valid, measured, 0.0), valid)
-ideal = follower.update(np.nan_to_num(true_circle), np.isfinite(true_circle))
+# One step of the robust preset (what `sim` and `video` fly on camera flow) and, for
+# comparison, one of the paper preset on the true flow; dt is the frames' interval.
+command = wallflow.WallController2D(preset="robust", mu_ref=speed / 1.0, steering_gain=2.0).step(
+    np.where(valid, measured, 0.0), valid, yaw_rate=0.0, speed=speed, dt=dt)
+ideal = wallflow.WallController2D(preset="paper", mu_ref=speed / 1.0, steering_gain=2.0).step(
+    np.nan_to_num(true_circle), np.isfinite(true_circle), yaw_rate=0.0, speed=speed, dt=dt)
 print(f"{valid.sum()} of 80 bearings measured; estimated flow: q = {command['q']:+.4f}, "
       f"mu = {command['mu']:.4f} 1/s, yaw rate {command['yaw_rate']:+.4f} rad/s ({command['side']} wall)")
 print(f"true flow: q = {ideal['q']:+.4f}, mu = {ideal['mu']:.4f} 1/s, yaw rate {ideal['yaw_rate']:+.4f} rad/s")

@@ -1,5 +1,6 @@
-"""qcurve against `wallflow qcurve` (qcurve.csv, 17 digits) and WallFollower2D
-against the command `wallflow sense` computes from its own circle flow."""
+"""qcurve against `wallflow qcurve` (qcurve.csv, 17 digits); WallController2D against
+the command `wallflow sense` computes from its own circle flow, and its believed wall
+dead-reckoned through a blind step against the closed form."""
 
 import json
 import math
@@ -52,8 +53,9 @@ def test_wall_follower_steers_as_sense_does(cli, tmp_path, pose, side):
     valid = np.array(circle["valid"], dtype=int) != 0
     np.testing.assert_array_equal(np.array(circle["alpha_rad"], dtype=float), wallflow.bearings(flow.size))
 
-    follower = wallflow.WallFollower2D(side=side, mu_ref=1.0 / 0.5)
-    command = follower.update(flow, valid)
+    # sense on the ideal sensor steps the paper preset once, at rest (yaw rate 0), 1 m/s, dt 0.05 s.
+    controller = wallflow.WallController2D(preset="paper", side=side, mu_ref=1.0 / 0.5)
+    command = controller.step(flow, valid, yaw_rate=0.0, speed=1.0, dt=0.05)
     for key, expected in (("q", "q"), ("mu", "mu"), ("theta_r", "theta_r"), ("cost", "E"),
                           ("yaw_rate", "yaw_rate_rad_per_s"), ("side", "side"),
                           ("usable_fraction", "usable_fraction")):
@@ -61,8 +63,33 @@ def test_wall_follower_steers_as_sense_does(cli, tmp_path, pose, side):
     assert abs(command["q"]) > 1e-3, "a wall in view steers"
 
 
-def test_wall_follower_bad_flow_raises_value_error():
+def test_robust_belief_is_dead_reckoned_through_a_blind_step(cli, tmp_path):
+    # One wall on the left, the heading 0.2 rad into it: the first step's fit is the belief;
+    # a step without flow moves it along the straight arc: theta stays, d' = d - v sin(theta) dt.
+    out = tmp_path / "sense"
+    cli("sense", "--world", "long_wall", "--pose", "0,0,1,0.2", "--velocity", "1", "--sensor", "ideal",
+        "--out", out)
+    circle = read_csv_columns(out / "circle.csv")
+    flow = np.array(circle["flow"], dtype=float)
+    valid = np.array(circle["valid"], dtype=int) != 0
+    controller = wallflow.WallController2D(preset="robust")
+    first = controller.step(flow, valid, yaw_rate=0.0, speed=1.0, dt=0.05)["belief"]
+    assert first["valid"]
+    v, dt = 1.0, 0.1  # the speed sense flew at, so the belief's d = v / mu is the true one
+    blind = controller.step(np.zeros(flow.size), np.zeros(flow.size, dtype=bool), yaw_rate=0.0,
+                            speed=v, dt=dt)
+    assert blind["usable_fraction"] == 0
+    after = controller.belief
+    d_expected = v / first["mu"] - v * math.sin(first["theta"]) * dt
+    assert after["theta"] == pytest.approx(first["theta"], abs=1e-12)
+    assert v / after["mu"] == pytest.approx(d_expected, rel=1e-9)
+    assert after["mu"] > first["mu"], "heading into the wall, the believed distance shrinks"
+
+
+def test_controller_bad_flow_raises_value_error():
     with pytest.raises(ValueError, match="multiple of 4"):
-        wallflow.WallFollower2D().update(np.zeros(81))
+        wallflow.WallController2D().step(np.zeros(81))
     with pytest.raises(ValueError, match="side"):
-        wallflow.WallFollower2D(side="up")
+        wallflow.WallController2D(side="up")
+    with pytest.raises(ValueError, match="preset"):
+        wallflow.WallController2D(preset="fast")
