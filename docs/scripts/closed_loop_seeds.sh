@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Flies the 2D closed loop for seeds 1..SEEDS, one after another, and prints a table of
-# collisions and minimum clearance per seed (docs/closed-loop.md, "Seeds").
+# collisions and minimum clearance per seed (docs/closed-loop.md, "Targets").
 #
 # Usage: docs/scripts/closed_loop_seeds.sh WORLD SECONDS SEEDS [extra wallflow sim args]
 #   e.g. docs/scripts/closed_loop_seeds.sh gaps 3600 10 --image-noise 2 --gyro-noise 0.005
