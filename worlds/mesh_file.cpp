@@ -1,5 +1,6 @@
 #include "worlds/mesh_file.h"
 
+#include "render/image_io.h"
 #include "worlds/limits.h"
 
 #include <assimp/material.h>
@@ -76,7 +77,7 @@ std::shared_ptr<const cv::Mat> ReadTextureImage(const std::string& path) {
   if (!fs::is_regular_file(path, ec)) {
     throw std::runtime_error(path + ": texture file not found");
   }
-  cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+  cv::Mat img = render::ReadImageQuiet(path, cv::IMREAD_COLOR);
   if (img.empty()) throw std::runtime_error(path + ": texture image cannot be decoded");
   return std::make_shared<const cv::Mat>(std::move(img));
 }
@@ -236,12 +237,21 @@ void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
     counts >> nv >> nf;
     declared = nv + nf;
   } else {
+    bool end_header = false;
     for (int i = 0; i < 1000 && std::getline(in, line); ++i) {
-      if (line.rfind("end_header", 0) == 0) break;
+      if (line.rfind("end_header", 0) == 0) {
+        end_header = true;
+        break;
+      }
       std::istringstream words(line);
       std::string kw, name;
       double count = 0;
       if (words >> kw >> name >> count && kw == "element") declared += count;
+    }
+    // assimp 5.2 spins without end of file on a header that never ends
+    // (found by tests/fuzz/fuzz_mesh.cpp).
+    if (!end_header) {
+      throw std::runtime_error(path + ": PLY header has no end_header line in its first 1000 lines");
     }
   }
   if (declared > static_cast<double>(size)) {
