@@ -12,7 +12,7 @@ namespace wallflow::python {
 namespace py = pybind11;
 
 void AddWorldAndRender(py::module_& m);  ///< load_world, World, Renderer, estimate_flow
-void AddControl(py::module_& m);         ///< qcurve, WallFollower2D
+void AddControl(py::module_& m);         ///< qcurve, WallFollower2D (control::WallController2D)
 void AddSim(py::module_& m);             ///< sim
 
 /// A Python sequence of numbers (or one number when allow_scalar) with

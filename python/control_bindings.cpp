@@ -1,5 +1,5 @@
 // qcurve (as `wallflow qcurve`) and the 2D controller (as `wallflow sense`
-// steers): control::WallFollower2D on a circle flow.
+// steers): control::WallController2D on a circle flow.
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
@@ -11,7 +11,7 @@
 #include "apps/io/parse.h"
 #include "apps/run/qcurve_run.h"
 #include "apps/sim/closed_loop.h"
-#include "control/wall_follower_2d.h"
+#include "control/wall_controller_2d.h"
 #include "python/bindings.h"
 
 namespace wallflow::python {
@@ -57,10 +57,10 @@ py::tuple QCurve(const py::object& theta_r, std::size_t bearings, const py::obje
                         py::array_t<double>(r.q.size(), r.q.data()));
 }
 
-control::WallFollower2DParams FollowerArgs(const std::string& side, bool distance_control,
-                                           double mu_ref, double gain_k, double steering_gain,
-                                           double max_yaw_rate) {
-  control::WallFollower2DParams p;
+control::WallLaw2DParams FollowerArgs(const std::string& side, bool distance_control,
+                                      double mu_ref, double gain_k, double steering_gain,
+                                      double max_yaw_rate) {
+  control::WallLaw2DParams p;
   p.side = loop::ParseWallSide(side, "side");
   p.distance_control = distance_control;
   p.mu_ref_per_s = mu_ref;
@@ -83,8 +83,8 @@ py::dict CommandDict(const control::Command2D& k) {
   return d;
 }
 
-py::dict Update(const control::WallFollower2D& follower, const py::array_t<double>& flow,
-                const py::object& valid) {
+py::dict Update(control::WallController2D& follower, const py::array_t<double>& flow,
+                const py::object& valid, double yaw_rate, double speed, double dt) {
   if (flow.ndim() != 1) {
     throw std::invalid_argument(fmt::format("flow: expected a 1-D array of N bearings, got {} dimensions",
                                             flow.ndim()));
@@ -103,7 +103,7 @@ py::dict Update(const control::WallFollower2D& follower, const py::array_t<doubl
   control::Command2D k;
   {
     py::gil_scoped_release release;
-    k = follower.Update(f);
+    k = follower.Step(f, yaw_rate, speed, dt).command;
   }
   return CommandDict(k);
 }
@@ -126,25 +126,31 @@ void AddControl(py::module_& m) {
     return a;
   }, py::arg("n") = 80, "The bearings alpha_i = 2 pi (i + 1/2) / N (rad) a circle flow is sampled at.");
 
-  py::class_<control::WallFollower2D>(
+  py::class_<control::WallController2D>(
       m, "WallFollower2D",
-      "The paper's 2D wall follower (control::WallFollower2D) with the project's default\n"
-      "estimators, as `wallflow sense` steers: a pure function of one circle flow.")
+      "The 2D wall controller (control::WallController2D: the paper's law, the wall estimator\n"
+      "and the missing-flow policy) with a preset, as `wallflow sim`, `sense` and `video` step it.\n"
+      "Each update is one step; the believed wall carries over between updates.")
       .def(py::init([](const std::string& side, bool distance_control, double mu_ref, double gain_k,
-                       double steering_gain, double max_yaw_rate) {
-             return control::WallFollower2D(
-                 FollowerArgs(side, distance_control, mu_ref, gain_k, steering_gain, max_yaw_rate));
+                       double steering_gain, double max_yaw_rate, const std::string& preset) {
+             return control::WallController2D(control::PresetParams(
+                 control::ParseControllerPreset(preset, "preset"),
+                 FollowerArgs(side, distance_control, mu_ref, gain_k, steering_gain, max_yaw_rate)));
            }),
            py::arg("side") = "auto", py::arg("distance_control") = true, py::arg("mu_ref") = 1.0,
            py::arg("gain_k") = 1.0, py::arg("steering_gain") = 1.0, py::arg("max_yaw_rate") = 0.0,
+           py::arg("preset") = "paper",
            "side: left, right or auto (the smaller E); mu_ref = v / d_desired (1/s); gain_k (s) of\n"
            "theta_r = atan(k (mu_ref - mu)); yaw rate = steering_gain * q, limited to max_yaw_rate\n"
-           "(rad/s, 0: none).")
+           "(rad/s, 0: none); preset: paper or robust (docs/closed-loop.md).")
       .def("update", &Update, py::arg("flow"), py::arg("valid") = py::none(),
+           py::arg("yaw_rate") = 0.0, py::arg("speed") = 1.0, py::arg("dt") = 0.05,
            "flow: translational flow (rad/s, anticlockwise positive) at the N bearings of\n"
-           "wallflow.bearings(N); valid: N booleans (False: not measured). Returns the command:\n"
-           "yaw_rate (rad/s), q, mu (1/s), theta_r (rad), cost (E), side, usable_fraction,\n"
-           "flow_available.");
+           "wallflow.bearings(N); valid: N booleans (False: not measured); yaw_rate (rad/s),\n"
+           "speed (m/s) and dt (s): the gyro's mean rate, the speed and the length of the\n"
+           "interval the flow was measured over (the estimator's dead reckoning). Returns the\n"
+           "command: yaw_rate (rad/s), q, mu (1/s), theta_r (rad), cost (E), side,\n"
+           "usable_fraction, flow_available.");
 }
 
 }  // namespace wallflow::python

@@ -13,7 +13,7 @@ PYBIND11_MODULE(wallflow, m) {
   m.doc() =
       "wallflow: wall following by wide-field integration of optic flow. Render worlds\n"
       "(load_world, Renderer), estimate optic flow (estimate_flow), steer on a circle flow\n"
-      "(WallFollower2D, qcurve) and fly the closed loop (sim), as the `wallflow` command\n"
+      "(WallFollower2D: the wall controller, qcurve) and fly the closed loop (sim), as the `wallflow` command\n"
       "line does. SI units and radians; images are numpy arrays (H, W[, C]).";
   m.attr("__version__") = std::string(wallflow::version());
   // Bad input throws std::invalid_argument or std::runtime_error with a one-line
