@@ -67,19 +67,22 @@ def test_robust_belief_is_dead_reckoned_through_a_blind_step(cli, tmp_path):
     # One wall on the left, the heading 0.2 rad into it: the first step's fit is the belief;
     # a step without flow moves it along the straight arc: theta stays, d' = d - v sin(theta) dt.
     out = tmp_path / "sense"
-    cli("sense", "--world", "long_wall", "--pose", "0,0,1,0.2", "--velocity", "1", "--sensor", "ideal",
+    cli("sense", "--world", "long_wall", "--pose", "-50,-1,1,0.2", "--velocity", "1", "--sensor", "ideal",
         "--out", out)
     circle = read_csv_columns(out / "circle.csv")
     flow = np.array(circle["flow"], dtype=float)
     valid = np.array(circle["valid"], dtype=int) != 0
     controller = wallflow.WallController2D(preset="robust")
-    first = controller.step(flow, valid, yaw_rate=0.0, speed=1.0, dt=0.05)["belief"]
+    step = controller.step(flow, valid, yaw_rate=0.0, speed=1.0, dt=0.05)
+    assert not step["belief"]["valid"], "the first command is computed before any belief"
+    first = controller.belief  # the estimator has taken the step's fit
     assert first["valid"]
     v, dt = 1.0, 0.1  # the speed sense flew at, so the belief's d = v / mu is the true one
     blind = controller.step(np.zeros(flow.size), np.zeros(flow.size, dtype=bool), yaw_rate=0.0,
                             speed=v, dt=dt)
     assert blind["usable_fraction"] == 0
     after = controller.belief
+    assert blind["belief"] == after, "the blind command steers on the dead-reckoned belief"
     d_expected = v / first["mu"] - v * math.sin(first["theta"]) * dt
     assert after["theta"] == pytest.approx(first["theta"], abs=1e-12)
     assert v / after["mu"] == pytest.approx(d_expected, rel=1e-9)
