@@ -147,6 +147,56 @@ void Run(const SimArgs& a) {
               o.write_map ? ", map.png, clearance.png" : "", o.write_video ? ", video.mp4" : "");
 }
 
+/// The rendered sensor's options (camera, flow, image and gyro noise).
+void AddRenderedSensorOptions(CLI::App* sub, SimArgs* a) {
+  sub->add_option("--camera", a->camera, "Rendered sensor: camera spec (see `wallflow render`)")
+      ->capture_default_str();
+  sub->add_option("--flow", a->flow, "Rendered sensor: optic-flow method")->capture_default_str();
+  sub->add_option("--flow-threads", a->flow_threads, "Rendered sensor: OpenCV threads of the flow")
+      ->capture_default_str();
+  sub->add_option("--image-noise", a->image_noise,
+                  "Rendered sensor: Gaussian noise on each frame (8-bit grey levels)")
+      ->capture_default_str();
+  sub->add_option("--gyro-noise", a->gyro_noise,
+                  "Rendered sensor: gyro white noise per axis and reading (rad/s)")
+      ->capture_default_str();
+  sub->add_option("--gyro-bias", a->gyro_bias,
+                  "Rendered sensor: constant gyro bias, Z or X,Y,Z (rad/s, body frame)")
+      ->capture_default_str();
+}
+
+/// The expert overrides of the controller preset.
+void AddControllerOverrides(CLI::App* sub, SimArgs* a) {
+  // Expert overrides, named as the fields of control::MissingFlowPolicy2DParams and
+  // control::WallEstimator2DParams; each kept because a preset uses it.
+  const char* expert = "Expert override of the preset (docs/closed-loop.md): ";
+  sub->add_option("--antipode-policy", a->antipode_policy,
+                  std::string(expert) + "kappa with one ray of a pair unmeasured: both (drop the "
+                  "pair; paper) or believed (keep the measured half unless the missing ray lies on "
+                  "the believed wall; robust)");
+  sub->add_option("--limit-mu-drop", a->limit_mu_drop,
+                  std::string(expert) + "on: distance regulation on max(mu, the kinematic floor "
+                  "mu / (1 + mu dt)) (both presets), off: on the measured mu");
+  sub->add_option("--lambda-on-regulated-mu", a->lambda_on_regulated_mu,
+                  std::string(expert) + "on: eq (3) normalised by that bounded mu too (robust), "
+                  "off (paper)");
+  sub->add_option("--far-fit-ratio", a->far_fit_ratio,
+                  std::string(expert) + "a fit whose mu is below this times the kinematic floor is "
+                  "of a farther wall: keep the believed side and belief (robust 0.7, paper 0 = off)");
+  sub->add_option("--side-hold-coverage", a->side_hold_coverage,
+                  std::string(expert) + "below this fit coverage the left/right switch keeps the "
+                  "believed side (robust 0.3, paper 0 = off)");
+  sub->add_option("--no-data", a->no_data,
+                  std::string(expert) + "with no usable sample: straight (q = 0; paper) or belief "
+                  "(the law on the believed wall; robust)");
+  sub->add_option("--belief-filter", a->belief_filter,
+                  std::string(expert) + "on: the believed wall is a Kalman filter of the fits "
+                  "(robust), off: the last fit (paper)");
+  sub->add_option("--belief-min-coverage", a->belief_min_coverage,
+                  std::string(expert) + "fits below this coverage do not enter the believed wall "
+                  "(robust 0.1, paper 0)");
+}
+
 }  // namespace
 
 void AddSimCommand(CLI::App& app) {
@@ -200,20 +250,7 @@ void AddSimCommand(CLI::App& app) {
   sub->add_option("--sensor", a->sensor,
                   "Flow sensor: rendered (camera + optic flow) or ideal (exact flow)")
       ->capture_default_str();
-  sub->add_option("--camera", a->camera, "Rendered sensor: camera spec (see `wallflow render`)")
-      ->capture_default_str();
-  sub->add_option("--flow", a->flow, "Rendered sensor: optic-flow method")->capture_default_str();
-  sub->add_option("--flow-threads", a->flow_threads, "Rendered sensor: OpenCV threads of the flow")
-      ->capture_default_str();
-  sub->add_option("--image-noise", a->image_noise,
-                  "Rendered sensor: Gaussian noise on each frame (8-bit grey levels)")
-      ->capture_default_str();
-  sub->add_option("--gyro-noise", a->gyro_noise,
-                  "Rendered sensor: gyro white noise per axis and reading (rad/s)")
-      ->capture_default_str();
-  sub->add_option("--gyro-bias", a->gyro_bias,
-                  "Rendered sensor: constant gyro bias, Z or X,Y,Z (rad/s, body frame)")
-      ->capture_default_str();
+  AddRenderedSensorOptions(sub, a.get());
   sub->add_option("--missing-flow", a->missing_flow,
                   "on: mask samples without flow (the Section 3 form and the preset's missing-flow "
                   "policy); off: feed them as zero flow, the policy off (kept to show what the mask "
@@ -225,34 +262,7 @@ void AddSimCommand(CLI::App& app) {
                   "and the filtered belief for camera flow), auto (paper for --sensor ideal, robust "
                   "for rendered). docs/closed-loop.md")
       ->capture_default_str();
-  // Expert overrides, named as the fields of control::MissingFlowPolicy2DParams and
-  // control::WallEstimator2DParams; each kept because a preset uses it.
-  const char* expert = "Expert override of the preset (docs/closed-loop.md): ";
-  sub->add_option("--antipode-policy", a->antipode_policy,
-                  std::string(expert) + "kappa with one ray of a pair unmeasured: both (drop the "
-                  "pair; paper) or believed (keep the measured half unless the missing ray lies on "
-                  "the believed wall; robust)");
-  sub->add_option("--limit-mu-drop", a->limit_mu_drop,
-                  std::string(expert) + "on: distance regulation on max(mu, the kinematic floor "
-                  "mu / (1 + mu dt)) (both presets), off: on the measured mu");
-  sub->add_option("--lambda-on-regulated-mu", a->lambda_on_regulated_mu,
-                  std::string(expert) + "on: eq (3) normalised by that bounded mu too (robust), "
-                  "off (paper)");
-  sub->add_option("--far-fit-ratio", a->far_fit_ratio,
-                  std::string(expert) + "a fit whose mu is below this times the kinematic floor is "
-                  "of a farther wall: keep the believed side and belief (robust 0.7, paper 0 = off)");
-  sub->add_option("--side-hold-coverage", a->side_hold_coverage,
-                  std::string(expert) + "below this fit coverage the left/right switch keeps the "
-                  "believed side (robust 0.3, paper 0 = off)");
-  sub->add_option("--no-data", a->no_data,
-                  std::string(expert) + "with no usable sample: straight (q = 0; paper) or belief "
-                  "(the law on the believed wall; robust)");
-  sub->add_option("--belief-filter", a->belief_filter,
-                  std::string(expert) + "on: the believed wall is a Kalman filter of the fits "
-                  "(robust), off: the last fit (paper)");
-  sub->add_option("--belief-min-coverage", a->belief_min_coverage,
-                  std::string(expert) + "fits below this coverage do not enter the believed wall "
-                  "(robust 0.1, paper 0)");
+  AddControllerOverrides(sub, a.get());
   sub->add_flag("--video", a->video,
                 "Also write video.mp4 (panorama, colour flow, circle flow vs. ideal, top view)");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
