@@ -1,6 +1,8 @@
 # Warnings and sanitizers as INTERFACE targets, linked PRIVATE by every wallflow target.
 add_library(wallflow_warnings INTERFACE)
-target_compile_options(wallflow_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+# -Wshadow=local is GCC's (clang, which builds the fuzz targets, has no such option).
+target_compile_options(wallflow_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>)
 set_target_properties(wallflow_warnings PROPERTIES EXPORT_NAME warnings)
 
 add_library(wallflow_build_flags INTERFACE)
