@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "worlds/limits.h"
+
 namespace wallflow::worlds {
 namespace {
 
@@ -45,6 +47,14 @@ void AddWall(std::vector<render::Mesh>& meshes, const std::string& name, const E
   if (!(height_m > 0.0) || !std::isfinite(height_m) || !std::isfinite(base_m)) {
     throw std::invalid_argument("wall '" + name + "': height must be finite and > 0, got " +
                                 std::to_string(height_m));
+  }
+  // Before the panels are counted (an int): a wall beyond the world's extent would
+  // need more of them than an int holds (fuzz_scene, corpus/scene/wall_beyond_extent).
+  const double extent = std::max({a_W.cwiseAbs().maxCoeff(), b_W.cwiseAbs().maxCoeff(),
+                                  std::abs(base_m), std::abs(base_m + height_m)});
+  if (!(extent <= kMaxWorldCoordinate_m)) {
+    throw std::invalid_argument("wall '" + name + "': reaches " + std::to_string(extent) +
+                                " m from the origin, beyond kMaxWorldCoordinate_m = 1e5 m");
   }
   std::vector<WallGap> sorted = gaps;
   std::sort(sorted.begin(), sorted.end(),

@@ -84,6 +84,13 @@ TEST_F(HostileWorld, VerticesBeyondTheWorldExtentNameTheLimit) {
   ExpectError(start, "kMaxWorldCoordinate_m");
 }
 
+TEST_F(HostileWorld, WallBeyondTheWorldExtentIsRefusedBeforeItsPanelsAreCounted) {
+  // A fuzzer finding (tests/fuzz/corpus/scene/wall_beyond_extent): a 1.3e13 m wall needed
+  // 2.6e12 panels, more than the int that counts them holds (UBSan: float-cast-overflow).
+  const std::string path = Write("w.yaml", "meshes:\n  - wall: {from: [13111111111111, 0], to: [0, 0], height: 3}\n");
+  ExpectError(path, "kMaxWorldCoordinate_m", path + ":2:");
+}
+
 TEST_F(HostileWorld, LoadingStopsWhenInterrupted) {
   std::ostringstream yaml;
   yaml << "meshes:\n";
