@@ -111,6 +111,23 @@ Eigen::Vector2d RandomDirection(GenRng& rng) {
   return Eigen::Vector2d::UnitX();
 }
 
+bool StartBesideLongestClearWall(const std::vector<Seg>& walls, const std::vector<Seg>& obstacles,
+                                 StartPose* start) {
+  std::vector<std::size_t> order(walls.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) {
+    return (walls[i].b - walls[i].a).squaredNorm() > (walls[j].b - walls[j].a).squaredNorm();
+  });
+  for (std::size_t i : order) {
+    const StartPose s = StartBesideWall(walls[i].a, walls[i].b, 1.0, kFlightHeight_m);
+    if (Clearance(s.p_WB.head<2>(), obstacles) >= 1.0 - 1e-9) {
+      *start = s;
+      return true;
+    }
+  }
+  return false;
+}
+
 StartPose StartBesideWall(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double offset_m,
                           double z_m) {
   const Eigen::Vector2d t = (b - a).normalized(), n(-t.y(), t.x());  // n: into the interior

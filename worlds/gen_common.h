@@ -52,6 +52,11 @@ Eigen::Vector2d RandomDirection(GenRng& rng);
 
 /// Start 1 m inside the wall a -> b (interior on its left), at its middle,
 /// heading from b to a so the wall is on the vehicle's left.
+/// The start beside the longest of `walls` (ties in their order) whose start pose keeps
+/// at least 1 m from every segment of `obstacles`; false if none does.
+bool StartBesideLongestClearWall(const std::vector<Seg>& walls, const std::vector<Seg>& obstacles,
+                                 StartPose* start);
+
 StartPose StartBesideWall(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double offset_m,
                           double z_m);
 

@@ -176,18 +176,7 @@ World Halls(std::uint32_t seed, const std::string& name) {
     AddTexturedWall(w, rng, "wall" + std::to_string(i), walls[i].a, walls[i].b, 0.0, kWallHeight_m,
                     0.25);
   }
-  std::vector<std::size_t> order(walls.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) {
-    return (walls[i].b - walls[i].a).squaredNorm() > (walls[j].b - walls[j].a).squaredNorm();
-  });
-  for (std::size_t i : order) {
-    const StartPose s = StartBesideWall(walls[i].a, walls[i].b, 1.0, kFlightHeight_m);
-    if (Clearance(s.p_WB.head<2>(), walls) >= 1.0 - 1e-9) {
-      w.start = s;
-      return w;
-    }
-  }
+  if (StartBesideLongestClearWall(walls, walls, &w.start)) return w;
   throw std::runtime_error(name + ": no start pose found (generator bug)");
 }
 

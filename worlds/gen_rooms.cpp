@@ -166,18 +166,7 @@ std::optional<World> TryRoom(GenRng& rng, const std::string& name) {
                       kWallHeight_m, 0.3);
     }
   }
-  std::vector<std::size_t> order(walls.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) {
-    return (walls[i].b - walls[i].a).squaredNorm() > (walls[j].b - walls[j].a).squaredNorm();
-  });
-  for (std::size_t i : order) {
-    const StartPose s = StartBesideWall(walls[i].a, walls[i].b, 1.0, kFlightHeight_m);
-    if (Clearance(s.p_WB.head<2>(), taken) >= 1.0 - 1e-9) {
-      w.start = s;
-      return w;
-    }
-  }
+  if (StartBesideLongestClearWall(walls, taken, &w.start)) return w;
   return std::nullopt;
 }
 

@@ -59,6 +59,17 @@ control::CircleFlow RenderedSensor2D::Resample(const vision::PixelFlow& flow,
   return resampler_->Resample(flow, dt_s, gyro_w_WB_B);
 }
 
+void RenderedSensor2D::EstimateFromFrames(const Eigen::Vector3d& w_WB_B, double dt_s,
+                                          RenderedMeasurement* m) {
+  auto t0 = std::chrono::steady_clock::now();
+  m->pixel_flow = camera_flow_->Estimate(m->frame0.grey, m->frame1.grey);
+  m->flow_ms = MsSince(t0);
+  m->gyro_w_WB_B = gyro_->Measure(w_WB_B);
+  t0 = std::chrono::steady_clock::now();
+  m->flow = Resample(m->pixel_flow, m->gyro_w_WB_B, dt_s);
+  m->resample_ms = MsSince(t0);
+}
+
 RenderedMeasurement RenderedSensor2D::Measure(const Eigen::Isometry3d& X_WB0,
                                               const Eigen::Isometry3d& X_WB1,
                                               const Eigen::Vector3d& w_WB_B, double dt_s) {
@@ -66,13 +77,7 @@ RenderedMeasurement RenderedSensor2D::Measure(const Eigen::Isometry3d& X_WB0,
   RenderedMeasurement m;
   m.frame0 = RenderNoisy(X_WB0, &m.render_ms);
   m.frame1 = RenderNoisy(X_WB1, &m.render_ms);
-  auto t0 = std::chrono::steady_clock::now();
-  m.pixel_flow = camera_flow_->Estimate(m.frame0.grey, m.frame1.grey);
-  m.flow_ms = MsSince(t0);
-  m.gyro_w_WB_B = gyro_->Measure(w_WB_B);
-  t0 = std::chrono::steady_clock::now();
-  m.flow = Resample(m.pixel_flow, m.gyro_w_WB_B, dt_s);
-  m.resample_ms = MsSince(t0);
+  EstimateFromFrames(w_WB_B, dt_s, &m);
   return m;
 }
 
@@ -88,13 +93,7 @@ std::optional<RenderedMeasurement> RenderedSensor2D::Step(const Eigen::Isometry3
   m.frame0 = std::move(*previous_);
   m.frame1 = current;
   previous_ = std::move(current);
-  auto t0 = std::chrono::steady_clock::now();
-  m.pixel_flow = camera_flow_->Estimate(m.frame0.grey, m.frame1.grey);
-  m.flow_ms = MsSince(t0);
-  m.gyro_w_WB_B = gyro_->Measure(w_WB_B);
-  t0 = std::chrono::steady_clock::now();
-  m.flow = Resample(m.pixel_flow, m.gyro_w_WB_B, dt_s);
-  m.resample_ms = MsSince(t0);
+  EstimateFromFrames(w_WB_B, dt_s, &m);
   return m;
 }
 

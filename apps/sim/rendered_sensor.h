@@ -105,6 +105,9 @@ class RenderedSensor2D {
 
  private:
   render::RenderedFrame RenderNoisy(const Eigen::Isometry3d& X_WB, double* ms);
+  /// The flow between m's two frames, the gyro's reading of w_WB_B and the circle flow
+  /// derotated with it, with their times.
+  void EstimateFromFrames(const Eigen::Vector3d& w_WB_B, double dt_s, RenderedMeasurement* m);
 
   RenderedSensorParams params_;
   vision::CameraRig rig_;
