@@ -237,19 +237,27 @@ void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
     counts >> nv >> nf;
     declared = nv + nf;
   } else {
+    // assimp 5.2 spins without end of file on a header that never ends, and on
+    // an "end_header" glued to other bytes, which it does not take for the end
+    // (both found by tests/fuzz/fuzz_mesh.cpp): the header must end with a line
+    // that is "end_header" alone, give or take blanks.
     bool end_header = false;
     for (int i = 0; i < 1000 && std::getline(in, line); ++i) {
-      if (line.rfind("end_header", 0) == 0) {
+      std::istringstream words(line);
+      std::string kw, name;
+      words >> kw;
+      if (kw.rfind("end_header", 0) == 0) {
+        std::string extra;
+        if (kw != "end_header" || (words >> extra)) {
+          throw std::runtime_error(path + ": PLY header line " + std::to_string(i + 1) +
+                                   ": 'end_header' must stand alone on its line");
+        }
         end_header = true;
         break;
       }
-      std::istringstream words(line);
-      std::string kw, name;
       double count = 0;
-      if (words >> kw >> name >> count && kw == "element") declared += count;
+      if (kw == "element" && words >> name >> count) declared += count;
     }
-    // assimp 5.2 spins without end of file on a header that never ends
-    // (found by tests/fuzz/fuzz_mesh.cpp).
     if (!end_header) {
       throw std::runtime_error(path + ": PLY header has no end_header line in its first 1000 lines");
     }

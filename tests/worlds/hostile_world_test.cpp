@@ -60,6 +60,26 @@ TEST_F(HostileWorld, PlyHeaderWithoutEndIsRefusedBeforeAssimpSpinsOnIt) {
   ExpectError(path, "no end_header");
 }
 
+TEST_F(HostileWorld, PlyEndHeaderGluedToOtherBytesIsRefusedBeforeAssimpSpinsOnIt) {
+  // A fuzzer finding (tests/fuzz/corpus/mesh/ply_end_header_glued): assimp does
+  // not take "end_header\x06..." for the end of the header and never returns.
+  const std::string path = Write("glued.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                 "end_header\x06" "0 0{ 0\n1 0 0\n");
+  ExpectError(path, "'end_header' must stand alone", path + ": PLY header line 5");
+}
+
+TEST_F(HostileWorld, PlyEndHeaderWithBlanksAroundItStillLoads) {
+  for (const char* end : {"end_header\n", " end_header \n", "end_header\r\n"}) {
+    const std::string path = Write("blanks.ply",
+                                   std::string("ply\nformat ascii 1.0\nelement vertex 3\n"
+                                               "property float x\nproperty float y\nproperty float z\n"
+                                               "element face 1\nproperty list uchar int vertex_indices\n") +
+                                       end + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    EXPECT_NO_THROW(LoadWorld(path)) << end;
+  }
+}
+
 TEST_F(HostileWorld, FeatureSizeOutsideThePhysicalRangeNamesTheLimit) {
   for (const char* size : {"1e-9", "5e3"}) {
     const std::string path = Write("f.yaml", std::string("meshes:\n  - box: {size: [1, 1, 1]}\n"
