@@ -186,9 +186,10 @@ void AddWorldAndRender(py::module_& m) {
 
   m.def(
       "load_world",
-      [](const std::string& name_or_path, bool allow_missing_textures) {
+      [](const std::string& name_or_path, bool allow_missing_textures, std::size_t max_triangles) {
         worlds::LoadOptions o;
         o.allow_missing_textures = allow_missing_textures;
+        o.max_triangles = max_triangles;
         std::shared_ptr<worlds::World> w;
         {
           py::gil_scoped_release release;
@@ -197,8 +198,10 @@ void AddWorldAndRender(py::module_& m) {
         return PyWorld{std::move(w)};
       },
       py::arg("name_or_path"), py::arg("allow_missing_textures") = false,
+      py::arg("max_triangles") = 0,
       "A built-in world (corner_room, corridor, gaps, ...), a mesh file assimp reads or a YAML\n"
-      "scene, as `wallflow sim --world`. Raises ValueError naming the file or name.");
+      "scene, as `wallflow sim --world`. max_triangles: the world's triangle limit (0: the\n"
+      "default, 4,000,000), as --max-triangles. Raises ValueError naming the file or name.");
 
   py::class_<PyRenderer>(m, "Renderer", "Renders a world through a camera model (`wallflow render`).")
       .def(py::init<const PyWorld&, const std::string&, const py::object&, bool>(), py::arg("world"),

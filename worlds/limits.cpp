@@ -6,7 +6,15 @@
 
 namespace wallflow::worlds {
 
-void CheckWorldLimits(const World& world, const std::string& who) {
+std::size_t TriangleLimit(const LoadOptions& options) {
+  if (options.max_triangles > kMaxTrianglesOverride) {
+    throw std::runtime_error(fmt::format("max_triangles {} is above {} (kMaxTrianglesOverride)",
+                                         options.max_triangles, kMaxTrianglesOverride));
+  }
+  return options.max_triangles > 0 ? options.max_triangles : kMaxWorldTriangles;
+}
+
+void CheckWorldLimits(const World& world, const std::string& who, std::size_t max_triangles) {
   std::size_t triangles = 0;
   for (const auto& m : world.meshes) {
     triangles += m.triangles.size();
@@ -19,19 +27,21 @@ void CheckWorldLimits(const World& world, const std::string& who) {
       }
     }
   }
-  CheckTriangleBudget(0, static_cast<double>(triangles), who);
+  CheckTriangleBudget(0, static_cast<double>(triangles), who, max_triangles);
   if (!(world.start.p_WB.cwiseAbs().maxCoeff() <= kMaxWorldCoordinate_m)) {
     throw std::runtime_error(fmt::format("{}: start position beyond {:g} m (kMaxWorldCoordinate_m)",
                                          who, kMaxWorldCoordinate_m));
   }
 }
 
-void CheckTriangleBudget(std::size_t have, double more, const std::string& who) {
+void CheckTriangleBudget(std::size_t have, double more, const std::string& who,
+                         std::size_t limit) {
   const double total = static_cast<double>(have) + more;
-  if (!(total <= static_cast<double>(kMaxWorldTriangles))) {
+  if (!(total <= static_cast<double>(limit))) {
     throw std::runtime_error(fmt::format(
-        "{}: {:.6g} triangles, more than the limit of {} per world (kMaxWorldTriangles)", who,
-        total, kMaxWorldTriangles));
+        "{}: {:.6g} triangles, more than the limit of {} per world ({}; --max-triangles N "
+        "raises it where the memory allows, about 150 bytes a triangle)",
+        who, total, limit, limit == kMaxWorldTriangles ? "kMaxWorldTriangles" : "--max-triangles"));
   }
 }
 

@@ -23,13 +23,22 @@ inline constexpr std::size_t kMaxWorldTriangles = 4'000'000;
 inline constexpr double kMinFeatureSize_m = 1e-3;
 inline constexpr double kMaxFeatureSize_m = 1e3;
 
+/// Largest value --max-triangles (LoadOptions::max_triangles) may raise the
+/// triangle limit to: triangle indices are 32-bit in Embree.
+inline constexpr std::size_t kMaxTrianglesOverride = 1'000'000'000;
+
+/// The triangle limit in force: options.max_triangles, or kMaxWorldTriangles.
+std::size_t TriangleLimit(const LoadOptions& options);
+
 /// Throws std::runtime_error "who: ..." naming the limit if a vertex lies
-/// beyond kMaxWorldCoordinate_m or the world has more than kMaxWorldTriangles.
-void CheckWorldLimits(const World& world, const std::string& who);
+/// beyond kMaxWorldCoordinate_m or the world has more than `max_triangles`.
+void CheckWorldLimits(const World& world, const std::string& who,
+                      std::size_t max_triangles = kMaxWorldTriangles);
 
 /// Throws std::runtime_error "who: ..." if adding `more` triangles to a world
-/// that has `have` would exceed kMaxWorldTriangles (checked before allocating).
-void CheckTriangleBudget(std::size_t have, double more, const std::string& who);
+/// that has `have` would exceed `limit` (checked before allocating).
+void CheckTriangleBudget(std::size_t have, double more, const std::string& who,
+                         std::size_t limit = kMaxWorldTriangles);
 
 /// Throws std::runtime_error "who: ..." if feature_size_m lies outside
 /// [kMinFeatureSize_m, kMaxFeatureSize_m].

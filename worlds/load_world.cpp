@@ -330,8 +330,9 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
       if (!(size.array() > 0.0).all()) ctx.Fail(q["size"], "quad size must be > 0");
       try {
         // MakeQuad's tiles are at most 10 m a side.
-        CheckTriangleBudget(CountTriangles(w), 2.0 * std::ceil(size.x() / 10.0) *
-                                                   std::ceil(size.y() / 10.0), "quad");
+        CheckTriangleBudget(CountTriangles(w),
+                            2.0 * std::ceil(size.x() / 10.0) * std::ceil(size.y() / 10.0), "quad",
+                            TriangleLimit(options));
       } catch (const std::runtime_error& err) {
         ctx.Fail(q["size"], err.what());
       }
@@ -402,7 +403,7 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
       }
     }
     try {
-      CheckTriangleBudget(0, static_cast<double>(CountTriangles(w)), what);
+      CheckTriangleBudget(0, static_cast<double>(CountTriangles(w)), what, TriangleLimit(options));
     } catch (const std::runtime_error& err) {
       ctx.Fail(e, err.what());
     }
@@ -423,7 +424,9 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
 
 }  // namespace
 
-World LoadWorld(const std::string& name_or_path, const LoadOptions& options) {
+namespace {
+
+World LoadUnchecked(const std::string& name_or_path, const LoadOptions& options) {
   if (IsGeneratedWorldName(name_or_path)) {
     try {
       return MakeGeneratedWorld(name_or_path);
@@ -455,7 +458,17 @@ World LoadWorld(const std::string& name_or_path, const LoadOptions& options) {
                    w.materials);
     w.start = DefaultStartPose(w.meshes);
   }
-  CheckWorldLimits(w, name_or_path);
+  return w;
+}
+
+}  // namespace
+
+World LoadWorld(const std::string& name_or_path, const LoadOptions& options) {
+  // Generated and built-in worlds too: a generator's parameters are bounded by
+  // design, and this says so if a change breaks that.
+  const std::size_t max_triangles = TriangleLimit(options);
+  World w = LoadUnchecked(name_or_path, options);
+  CheckWorldLimits(w, name_or_path, max_triangles);
   return w;
 }
 

@@ -1,6 +1,7 @@
 #include "worlds/mesh_file.h"
 
 #include "render/image_io.h"
+#include "worlds/child_process.h"
 #include "worlds/limits.h"
 
 #include <assimp/material.h>
@@ -10,6 +11,8 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -20,6 +23,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace wallflow::worlds {
 namespace {
@@ -147,7 +151,7 @@ struct Loader {
   }
 
   void AddMesh(const aiMesh& am, const Eigen::Matrix4d& X, unsigned index) {
-    CheckTriangleBudget(triangles, am.mNumFaces, path);
+    CheckTriangleBudget(triangles, am.mNumFaces, path, TriangleLimit(options));
     render::Mesh m;
     const std::string mesh_name = am.mName.length > 0 ? am.mName.C_Str() : "";
     m.name = path + ":" + (mesh_name.empty() ? "mesh" + std::to_string(index) : mesh_name);
@@ -279,16 +283,14 @@ render::Material WithTextureFile(render::Material material, const std::string& p
   return material;
 }
 
-void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis up,
-                    const LoadOptions& options, std::vector<render::Mesh>& meshes,
-                    std::vector<render::Material>& materials) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw std::runtime_error(path + ": mesh file not found");
-  if (!fs::is_regular_file(path, ec)) throw std::runtime_error(path + ": not a regular file");
+namespace {
 
-  const std::string ext = Lower(fs::path(path).extension().string());
-  CheckMagic(path, ext);
-  CheckDeclaredCounts(path, ext);
+/// Reads the file with assimp in this process, appending to meshes and
+/// materials; `triangles_before` counts the world's triangles so far, for the
+/// budget. Path and format checks are the caller's.
+void ImportInProcess(const std::string& path, const std::string& ext, const Eigen::Affine3d& X_WF,
+                     UpAxis up, const LoadOptions& options, std::size_t triangles_before,
+                     std::vector<render::Mesh>& meshes, std::vector<render::Material>& materials) {
   Assimp::Importer importer;
   // Keep points and lines out of the output; they have nothing to hit.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
@@ -379,9 +381,191 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
   }
   const std::size_t first_mesh = meshes.size();
   Loader loader{*scene, path, dir, options, meshes, material_base};
-  for (const auto& m : meshes) loader.triangles += m.triangles.size();
+  loader.triangles = triangles_before;
   loader.Visit(*scene->mRootNode, X_WF.matrix() * X_up, 0);
   if (meshes.size() == first_mesh) throw std::runtime_error(path + ": no triangles in file");
+}
+
+/// The child's answer to its parent: meshes and materials as bytes, each
+/// texture image once (materials that share one keep sharing it).
+class Packer {
+ public:
+  template <typename T>
+  void Put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    bytes_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  void Put(const std::string& s) {
+    Put<std::uint64_t>(s.size());
+    bytes_ += s;
+  }
+  /// Eigen's fixed-size vectors are not trivially copyable by the standard's
+  /// definition but are their scalars in a row: sent as those.
+  template <typename T>
+  void PutArray(const std::vector<T>& v) {
+    static_assert(sizeof(T) == T::SizeAtCompileTime * sizeof(typename T::Scalar));
+    Put<std::uint64_t>(v.size());
+    bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  std::string Take() { return std::move(bytes_); }
+
+ private:
+  std::string bytes_;
+};
+
+class Unpacker {
+ public:
+  Unpacker(const std::string& bytes, const std::string& who) : bytes_(bytes), who_(who) {}
+  template <typename T>
+  T Get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    T v;
+    std::memcpy(&v, Take(sizeof v), sizeof v);
+    return v;
+  }
+  std::string GetString() {
+    const auto n = Get<std::uint64_t>();
+    return std::string(Take(n), n);
+  }
+  template <typename T>
+  std::vector<T> GetArray() {
+    static_assert(sizeof(T) == T::SizeAtCompileTime * sizeof(typename T::Scalar));
+    const auto n = Get<std::uint64_t>();
+    if (n > bytes_.size() / sizeof(T)) Corrupt();
+    std::vector<T> v(n);
+    std::memcpy(static_cast<void*>(v.data()), Take(n * sizeof(T)), n * sizeof(T));
+    return v;
+  }
+  bool Done() const { return pos_ == bytes_.size(); }
+
+ private:
+  const char* Take(std::size_t n) {
+    if (n > bytes_.size() - pos_) Corrupt();
+    const char* p = bytes_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+  [[noreturn]] void Corrupt() const {
+    throw std::runtime_error(who_ + ": the importer's answer is truncated");
+  }
+  const std::string& bytes_;
+  const std::string& who_;
+  std::size_t pos_ = 0;
+};
+
+std::string Pack(const std::vector<render::Mesh>& meshes,
+                 const std::vector<render::Material>& materials) {
+  Packer out;
+  std::map<const cv::Mat*, std::int32_t> texture_index;
+  std::vector<const cv::Mat*> textures;
+  for (const auto& m : materials) {
+    if (m.texture && texture_index.emplace(m.texture.get(), textures.size()).second) {
+      textures.push_back(m.texture.get());
+    }
+  }
+  out.Put<std::uint64_t>(textures.size());
+  for (const cv::Mat* t : textures) {
+    const cv::Mat img = t->isContinuous() ? *t : t->clone();
+    out.Put<std::int32_t>(img.rows);
+    out.Put<std::int32_t>(img.cols);
+    out.Put<std::int32_t>(img.type());
+    out.Put(std::string(reinterpret_cast<const char*>(img.data), img.total() * img.elemSize()));
+  }
+  out.Put<std::uint64_t>(materials.size());
+  for (const auto& m : materials) {
+    out.Put(m.name);
+    for (int c = 0; c < 3; ++c) out.Put(m.albedo_rgb[c]);
+    out.Put<std::uint8_t>(m.textureless);
+    out.Put<std::int32_t>(m.texture ? texture_index.at(m.texture.get()) : -1);
+    out.Put(m.texture_source);
+    out.Put(m.procedural);
+  }
+  out.Put<std::uint64_t>(meshes.size());
+  for (const auto& m : meshes) {
+    out.Put(m.name);
+    out.PutArray(m.positions_W);
+    out.PutArray(m.triangles);
+    out.PutArray(m.uvs);
+    out.Put<std::int32_t>(m.material);
+  }
+  return out.Take();
+}
+
+/// Appends what Pack wrote, material indices shifted past `materials`.
+void Unpack(const std::string& bytes, const std::string& who, std::vector<render::Mesh>& meshes,
+            std::vector<render::Material>& materials) {
+  Unpacker in(bytes, who);
+  const auto n_textures = in.Get<std::uint64_t>();
+  std::vector<std::shared_ptr<const cv::Mat>> images;
+  for (std::uint64_t i = 0; i < n_textures; ++i) {
+    const auto rows = in.Get<std::int32_t>();
+    const auto cols = in.Get<std::int32_t>();
+    const auto type = in.Get<std::int32_t>();
+    const std::string pixels = in.GetString();
+    cv::Mat img(rows, cols, type);
+    if (pixels.size() != img.total() * img.elemSize()) {
+      throw std::runtime_error(who + ": the importer's answer is truncated");
+    }
+    std::memcpy(img.data, pixels.data(), pixels.size());
+    images.push_back(std::make_shared<const cv::Mat>(std::move(img)));
+  }
+  const int material_base = static_cast<int>(materials.size());
+  const auto n_materials = in.Get<std::uint64_t>();
+  for (std::uint64_t i = 0; i < n_materials; ++i) {
+    render::Material m;
+    m.name = in.GetString();
+    for (int c = 0; c < 3; ++c) m.albedo_rgb[c] = in.Get<float>();
+    m.textureless = in.Get<std::uint8_t>() != 0;
+    const auto t = in.Get<std::int32_t>();
+    if (t >= 0) m.texture = images.at(static_cast<std::size_t>(t));
+    m.texture_source = in.GetString();
+    m.procedural = in.Get<render::ProceduralTexture>();
+    materials.push_back(std::move(m));
+  }
+  const auto n_meshes = in.Get<std::uint64_t>();
+  for (std::uint64_t i = 0; i < n_meshes; ++i) {
+    render::Mesh m;
+    m.name = in.GetString();
+    m.positions_W = in.GetArray<Eigen::Vector3f>();
+    m.triangles = in.GetArray<Eigen::Vector3i>();
+    m.uvs = in.GetArray<Eigen::Vector2f>();
+    m.material = material_base + in.Get<std::int32_t>();
+    meshes.push_back(std::move(m));
+  }
+  if (!in.Done()) throw std::runtime_error(who + ": the importer's answer has trailing bytes");
+}
+
+}  // namespace
+
+void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis up,
+                    const LoadOptions& options, std::vector<render::Mesh>& meshes,
+                    std::vector<render::Material>& materials) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw std::runtime_error(path + ": mesh file not found");
+  if (!fs::is_regular_file(path, ec)) throw std::runtime_error(path + ": not a regular file");
+
+  const std::string ext = Lower(fs::path(path).extension().string());
+  CheckMagic(path, ext);
+  CheckDeclaredCounts(path, ext);
+  std::size_t triangles = 0;
+  for (const auto& m : meshes) triangles += m.triangles.size();
+  if (!options.isolate_importer) {
+    ImportInProcess(path, ext, X_WF, up, options, triangles, meshes, materials);
+    return;
+  }
+  LoadOptions child_options = options;
+  child_options.interrupted = nullptr;  // the parent watches for Ctrl-C
+  const std::string answer = RunInChild(
+      [&] {
+        std::vector<render::Mesh> child_meshes;
+        std::vector<render::Material> child_materials;
+        ImportInProcess(path, ext, X_WF, up, child_options, triangles, child_meshes,
+                        child_materials);
+        return Pack(child_meshes, child_materials);
+      },
+      ChildLimits{.timeout_s = options.importer_timeout_s, .memory_bytes = HalfPhysicalMemory()},
+      options.interrupted, path);
+  Unpack(answer, path, meshes, materials);
 }
 
 }  // namespace wallflow::worlds

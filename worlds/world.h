@@ -3,6 +3,7 @@
 /// A world: meshes, materials and what a user needs to fly in it.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <functional>
 #include <string>
 #include <vector>
@@ -39,6 +40,16 @@ struct LoadOptions {
   /// Polled between scene entries and mesh nodes: when it returns true, loading
   /// stops with "interrupted while loading ..." (the commands pass their Ctrl-C flag).
   std::function<bool()> interrupted = nullptr;
+  /// Mesh files are read by assimp in a child process (worlds/child_process.h)
+  /// whose crash, hang or memory exhaustion on a malformed file becomes an
+  /// error naming the file; false reads them in this process.
+  bool isolate_importer = true;
+  /// The child's deadline, seconds: a mesh file not read by then is refused.
+  double importer_timeout_s = 300.0;
+  /// Most triangles the world may have; 0 for kMaxWorldTriangles
+  /// (worlds/limits.h). A larger mesh is legitimate if the machine has the
+  /// memory for it (about 150 bytes a triangle): `--max-triangles` sets this.
+  std::size_t max_triangles = 0;
 };
 
 /// --world NAME|FILE: a built-in name, gen:FAMILY:SEED (worlds/gen_worlds.h), a

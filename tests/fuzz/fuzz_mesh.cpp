@@ -1,6 +1,10 @@
 // fuzz-link: fuzzlib_worlds
 // Mesh files through our loader (assimp inside): the first byte picks the
-// extension, which selects assimp's importer; the rest is the file.
+// extension, which selects assimp's importer; the rest is the file. The file
+// goes the way a user's does: our checks, then assimp in a child process whose
+// crash or hang must come back as an error (the deadline is below libFuzzer's
+// -timeout of ./run fuzz). Our conversion of assimp's scene runs in that child
+// too, so a fault in it shows as an importer crash in the log, not as a finding.
 #include <iterator>
 #include <stdexcept>
 
@@ -14,7 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string ext = kExt[data[0] % std::size(kExt)];
   const std::string path = wallflow::fuzz::WriteInput(data + 1, size - 1, "mesh" + ext);
   try {
-    wallflow::worlds::LoadWorld(path);
+    wallflow::worlds::LoadWorld(path, {.importer_timeout_s = 10.0});
   } catch (const std::runtime_error&) {
   }
   return 0;

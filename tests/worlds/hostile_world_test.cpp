@@ -80,6 +80,28 @@ TEST_F(HostileWorld, PlyEndHeaderWithBlanksAroundItStillLoads) {
   }
 }
 
+TEST_F(HostileWorld, TriangleLimitIsTheOptionsWhenGiven) {
+  // A box is 12 triangles: a limit of 11 refuses it and names the option that
+  // set it, 12 admits it; the default limit admits it too.
+  const std::string yaml = Write("box.yaml", "meshes:\n  - box: {size: [1, 1, 1]}\n");
+  EXPECT_THAT([&] { LoadWorld(yaml, {.max_triangles = 11}); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  AllOf(HasSubstr("12 triangles"), HasSubstr("limit of 11"), HasSubstr("--max-triangles"))));
+  EXPECT_NO_THROW(LoadWorld(yaml, {.max_triangles = 12}));
+  EXPECT_NO_THROW(LoadWorld(yaml));
+  // Mesh files are counted in the importer's child process against the same limit.
+  const std::string obj = Write("two.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n");
+  EXPECT_THAT([&] { LoadWorld(obj, {.max_triangles = 1}); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("limit of 1 ")));
+  EXPECT_EQ(LoadWorld(obj, {.max_triangles = 2}).meshes.at(0).triangles.size(), 2u);
+  // Built-in and generated worlds are held to the limit as well.
+  EXPECT_THAT([&] { LoadWorld("corner_room", {.max_triangles = 1}); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("corner_room")));
+  EXPECT_THAT([&] { LoadWorld("gen:rooms:1", {.max_triangles = 1}); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("gen:rooms:1")));
+  EXPECT_THROW(LoadWorld(yaml, {.max_triangles = kMaxTrianglesOverride + 1}), std::runtime_error);
+}
+
 TEST_F(HostileWorld, FeatureSizeOutsideThePhysicalRangeNamesTheLimit) {
   for (const char* size : {"1e-9", "5e3"}) {
     const std::string path = Write("f.yaml", std::string("meshes:\n  - box: {size: [1, 1, 1]}\n"

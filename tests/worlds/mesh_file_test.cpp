@@ -2,6 +2,7 @@
 // loader), the textured samples copied from assimp's corpus, and its malformed
 // inputs.
 
+#include "worlds/limits.h"
 #include "worlds/mesh_file.h"
 
 #include <gmock/gmock.h>
@@ -393,6 +394,63 @@ TEST(MeshFile, BadCorpusFailsCleanlyNamingTheFile) {
     }
   }
   EXPECT_EQ(seen, must_throw.size() + must_load.size());
+}
+
+/// The importer runs in a child process by default: what comes back through
+/// the pipe is the world the importer makes in this process, bit for bit, and
+/// materials that shared a texture image still share one.
+TEST(MeshFile, ImporterInAChildProcessGivesTheSameWorldAsInProcess) {
+  for (const char* file : {"spider_obj/spider.obj", "BoxTextured-glTF-Binary/BoxTextured.glb",
+                           "spot/spot_triangulated.obj"}) {
+    SCOPED_TRACE(file);
+    World before;
+    before.meshes.resize(1);  // material indices continue after a world's own
+    before.materials.resize(2);
+    before.meshes[0].triangles.resize(5);
+    World isolated = before, local = before;
+    AppendMeshFile(kData + file, Eigen::Affine3d::Identity(), UpAxis::kAuto, {}, isolated.meshes,
+                   isolated.materials);
+    AppendMeshFile(kData + file, Eigen::Affine3d::Identity(), UpAxis::kAuto,
+                   LoadOptions{.isolate_importer = false}, local.meshes, local.materials);
+    ASSERT_EQ(isolated.meshes.size(), local.meshes.size());
+    ASSERT_GT(isolated.meshes.size(), 1u);
+    for (std::size_t i = 0; i < local.meshes.size(); ++i) {
+      const auto &a = isolated.meshes[i], &b = local.meshes[i];
+      EXPECT_EQ(a.name, b.name);
+      EXPECT_EQ(a.positions_W, b.positions_W);
+      EXPECT_EQ(a.triangles, b.triangles);
+      EXPECT_EQ(a.uvs, b.uvs);
+      EXPECT_EQ(a.material, b.material);
+    }
+    ASSERT_EQ(isolated.materials.size(), local.materials.size());
+    for (std::size_t i = 0; i < local.materials.size(); ++i) {
+      const auto &a = isolated.materials[i], &b = local.materials[i];
+      EXPECT_EQ(a.name, b.name);
+      EXPECT_EQ(a.albedo_rgb, b.albedo_rgb);
+      EXPECT_EQ(a.textureless, b.textureless);
+      EXPECT_EQ(a.texture_source, b.texture_source);
+      ASSERT_EQ(bool(a.texture), bool(b.texture));
+      if (a.texture) {
+        EXPECT_TRUE(SameImage(*a.texture, *b.texture));
+      }
+      for (std::size_t j = 0; j < i; ++j) {
+        const auto &a2 = isolated.materials[j], &b2 = local.materials[j];
+        if (b.texture && b.texture == b2.texture) {
+          EXPECT_EQ(a.texture, a2.texture);
+        }
+      }
+    }
+  }
+}
+
+TEST(MeshFile, TriangleBudgetCountsTheWorldBeforeTheFileInTheChildToo) {
+  World w;
+  w.meshes.resize(1);
+  w.meshes[0].triangles.resize(kMaxWorldTriangles);
+  EXPECT_THAT([&] {
+    AppendMeshFile(kData + "spot/spot_triangulated.obj", Eigen::Affine3d::Identity(),
+                   UpAxis::kAuto, {}, w.meshes, w.materials);
+  }, ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("kMaxWorldTriangles")));
 }
 
 }  // namespace

@@ -1,0 +1,118 @@
+// Work run in a child process: its answer comes back whole, and its crash,
+// hang, exception or the caller's interruption become errors in the parent,
+// which goes on running.
+
+#include "worlds/child_process.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <stdexcept>
+#include <thread>
+
+namespace wallflow::worlds {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+std::string Fails(const std::function<std::string()>& work, ChildLimits limits = {},
+                  const std::function<bool()>& interrupted = nullptr) {
+  try {
+    RunInChild(work, limits, interrupted, "some/file.ply");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
+TEST(RunInChild, ReturnsTheChildsBytesWhole) {
+  // 3 MB with every byte value: larger than a pipe's buffer, so parent and
+  // child must stream.
+  std::string expected(3 << 20, '\0');
+  for (std::size_t i = 0; i < expected.size(); ++i) expected[i] = static_cast<char>(i * 131 % 251);
+  EXPECT_EQ(RunInChild([&] { return expected; }, {}, nullptr, "x"), expected);
+  EXPECT_EQ(RunInChild([] { return std::string(); }, {}, nullptr, "x"), "");
+}
+
+TEST(RunInChild, WorkDoneInTheChildLeavesTheParentsMemoryAlone) {
+  int counter = 1;
+  RunInChild([&] { counter = 2; return std::string(); }, {}, nullptr, "x");
+  EXPECT_EQ(counter, 1);
+}
+
+TEST(RunInChild, AnExceptionInTheChildIsRethrownWithItsMessage) {
+  EXPECT_EQ(Fails([]() -> std::string { throw std::runtime_error("some/file.ply: line 3: bad"); }),
+            "some/file.ply: line 3: bad");
+}
+
+TEST(RunInChild, ACrashInTheChildIsAnErrorNamingTheFileAndTheSignal) {
+  const std::string what = Fails([]() -> std::string {
+    std::raise(SIGSEGV);
+    return "unreachable";
+  });
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer catches the signal, reports and exits with status 1.
+  EXPECT_THAT(what, AllOf(HasSubstr("some/file.ply"), HasSubstr("without an answer")));
+#else
+  EXPECT_THAT(what, AllOf(HasSubstr("some/file.ply"), HasSubstr("crashed"),
+                          HasSubstr("signal " + std::to_string(SIGSEGV))));
+#endif
+}
+
+TEST(RunInChild, AChildThatExitsWithoutAnAnswerIsAnError) {
+  EXPECT_THAT(Fails([]() -> std::string { ::_exit(7); }),
+              AllOf(HasSubstr("some/file.ply"), HasSubstr("without an answer"), HasSubstr("7")));
+}
+
+TEST(RunInChild, AChildThatSpinsIsKilledAtItsDeadline) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string what = Fails(
+      []() -> std::string {
+        for (volatile bool forever = true; forever;) {
+        }
+        return "";
+      },
+      ChildLimits{.timeout_s = 0.3});
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_THAT(what, AllOf(HasSubstr("some/file.ply"), HasSubstr("not read within 0.3 s")));
+  EXPECT_GE(waited, 0.3);
+  EXPECT_LT(waited, 10.0);  // a generous bound: the deadline, not the spin, ends it
+}
+
+TEST(RunInChild, InterruptionKillsTheChildAndSaysSo) {
+  std::atomic<int> polls{0};
+  const std::string what = Fails(
+      []() -> std::string {
+        ::sleep(60);
+        return "";
+      },
+      {}, [&] { return ++polls > 3; });
+  EXPECT_EQ(what, "interrupted while loading some/file.ply");
+}
+
+TEST(RunInChild, AnAllocationBeyondTheMemoryLimitIsAnOutOfMemoryError) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "the memory limit is not applied under AddressSanitizer";
+#endif
+  const std::string what = Fails(
+      []() -> std::string {
+        std::string big(std::size_t{4} << 30, 'x');  // 4 GiB against a 1 GiB limit
+        return big.substr(0, 1);
+      },
+      ChildLimits{.memory_bytes = std::size_t{1} << 30});
+  EXPECT_THAT(what, AllOf(HasSubstr("some/file.ply"), HasSubstr("out of memory"),
+                          HasSubstr("memory limit 1.00 GiB")));
+}
+
+TEST(RunInChild, NonPositiveTimeoutIsRefused) {
+  EXPECT_THROW(RunInChild([] { return std::string(); }, ChildLimits{.timeout_s = 0}, nullptr, "x"),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace wallflow::worlds
