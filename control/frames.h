@@ -18,6 +18,7 @@
 /// B in W expressed in B (what a gyro reports).
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <numbers>
 
@@ -40,6 +41,16 @@ inline double WrapPi(double angle_rad) { return WrapTwoPi(angle_rad + kPi) - kPi
 inline Eigen::Vector3d RayFromAzimuthElevation(double alpha_rad, double beta_rad) {
   const double cb = std::cos(beta_rad);
   return {cb * std::cos(alpha_rad), cb * std::sin(alpha_rad), std::sin(beta_rad)};
+}
+
+/// R_WB from yaw (about +Z_W), pitch (positive nose up) and roll (about +x_B,
+/// positive right side down): R_WB = Rz(yaw) Ry(-pitch) Rx(roll). The command
+/// line's poses, the renderer's BodyPose and the 3D vehicle use it.
+inline Eigen::Matrix3d RotationFromYawPitchRoll(double yaw_rad, double pitch_rad, double roll_rad) {
+  return (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(-pitch_rad, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
 }
 
 }  // namespace wallflow

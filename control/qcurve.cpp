@@ -7,18 +7,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "control/format.h"
 #include "control/frames.h"
 #include "control/single_wall.h"
 
 namespace wallflow::control {
 namespace {
-
-std::string Num(double x) {
-  std::ostringstream os;
-  os.precision(17);
-  os << x;
-  return os.str();
-}
 
 // Brent's method on [a, b] with f(a) f(b) < 0 (Brent 1973, as in Numerical Recipes'
 // zbrent): bisection safeguarded inverse quadratic interpolation.
@@ -116,8 +110,8 @@ std::vector<std::uint8_t> MaskFromRanges(const BearingGrid& grid,
   std::vector<std::uint8_t> mask(grid.size(), 0);
   for (const auto& [lo, hi] : ranges_rad) {
     if (!std::isfinite(lo) || !std::isfinite(hi)) {
-      throw std::invalid_argument("mask range bounds must be finite, got " + Num(lo) + ":" +
-                                  Num(hi));
+      throw std::invalid_argument("mask range bounds must be finite, got " + ExactNumber(lo) + ":" +
+                                  ExactNumber(hi));
     }
     const bool full = hi - lo >= kTwoPi;
     const double width = WrapTwoPi(hi - lo);
@@ -174,7 +168,7 @@ std::vector<Equilibrium> FindEquilibria(const std::function<double(double)>& q_o
 Basin BasinOfAttraction(const std::vector<Equilibrium>& eq, double theta_ref_rad) {
   if (!std::isfinite(theta_ref_rad)) {
     throw std::invalid_argument("BasinOfAttraction: theta_ref must be finite, got " +
-                                Num(theta_ref_rad));
+                                ExactNumber(theta_ref_rad));
   }
   const double tr = WrapTwoPi(theta_ref_rad);
   bool found = false;
@@ -182,7 +176,7 @@ Basin BasinOfAttraction(const std::vector<Equilibrium>& eq, double theta_ref_rad
     if (e.stable && CircularDistance(e.theta_rad, tr) < 1e-6) found = true;
   }
   if (!found) {
-    throw std::invalid_argument("BasinOfAttraction: theta_ref " + Num(tr) +
+    throw std::invalid_argument("BasinOfAttraction: theta_ref " + ExactNumber(tr) +
                                 " rad is not a stable equilibrium of q");
   }
   double up = kTwoPi, down = kTwoPi;

@@ -8,31 +8,25 @@
 #include <string>
 #include <utility>
 
+#include "control/format.h"
 #include "control/frames.h"
 
 namespace wallflow::control {
 namespace {
-
-std::string Num(double x) {
-  std::ostringstream os;
-  os.precision(17);
-  os << x;
-  return os.str();
-}
 
 double Square(double x) { return x * x; }
 
 void CheckPositive(double v, const char* name) {
   if (!std::isfinite(v) || !(v > 0.0)) {
     throw std::invalid_argument(std::string("wall estimator parameter ") + name +
-                                " must be finite and > 0, got " + Num(v));
+                                " must be finite and > 0, got " + ExactNumber(v));
   }
 }
 
 void CheckUnit(double v, const char* name) {
   if (!(v >= 0.0 && v <= 1.0)) {
     throw std::invalid_argument(std::string("wall estimator parameter ") + name +
-                                " must be in [0, 1], got " + Num(v));
+                                " must be in [0, 1], got " + ExactNumber(v));
   }
 }
 
@@ -87,7 +81,7 @@ WallEstimator2D::WallEstimator2D(const WallEstimator2DParams& params) : params_(
         std::pair{f.inv_mu_drift_s_per_sqrt_s, "belief_filter_params.inv_mu_drift_s_per_sqrt_s"}}) {
     if (!std::isfinite(value) || value < 0.0) {
       throw std::invalid_argument(std::string("wall estimator parameter ") + name +
-                                  " must be finite and >= 0, got " + Num(value));
+                                  " must be finite and >= 0, got " + ExactNumber(value));
     }
   }
   if (f.reset_after < 1) {

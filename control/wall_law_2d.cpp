@@ -11,18 +11,12 @@
 #include <string>
 #include <utility>
 
+#include "control/format.h"
 #include "control/frames.h"
 #include "control/single_wall.h"
 
 namespace wallflow::control {
 namespace {
-
-std::string Num(double x) {
-  std::ostringstream os;
-  os.precision(17);
-  os << x;
-  return os.str();
-}
 
 // sin and cos of every bearing of an N-point grid, computed once per N: the
 // controller runs at every step of long simulations and the trig calls dominated
@@ -62,7 +56,7 @@ void CheckFlowSizes(const CircleFlow& flow) {
   for (std::size_t i = 0; i < n; ++i) {
     if (flow.valid[i] && !std::isfinite(flow.flow_rad_per_s[i])) {
       throw std::invalid_argument("circle flow: valid sample " + std::to_string(i) +
-                                  " is not finite (" + Num(flow.flow_rad_per_s[i]) + ")");
+                                  " is not finite (" + ExactNumber(flow.flow_rad_per_s[i]) + ")");
     }
   }
 }
@@ -113,7 +107,7 @@ Eigen::Vector3d HarmonicBasis(double s, double c) { return {1.0, c * c - s * s, 
 void CheckPositive(double v, const char* name) {
   if (!std::isfinite(v) || !(v > 0.0)) {
     throw std::invalid_argument(std::string("wall follower parameter ") + name +
-                                " must be finite and > 0, got " + Num(v));
+                                " must be finite and > 0, got " + ExactNumber(v));
   }
 }
 
@@ -318,13 +312,13 @@ WallLaw2D::WallLaw2D(const WallLaw2DParams& params) : params_(params) {
   if (std::isnan(params.max_yaw_rate_rad_per_s) || !(params.max_yaw_rate_rad_per_s > 0.0)) {
     throw std::invalid_argument(
         "wall follower parameter max_yaw_rate_rad_per_s must be > 0 (may be infinite), got " +
-        Num(params.max_yaw_rate_rad_per_s));
+        ExactNumber(params.max_yaw_rate_rad_per_s));
   }
   CheckPositive(params.tan_regularization, "tan_regularization");
   if (!std::isfinite(params.min_mu_per_s) || params.min_mu_per_s < 0.0) {
     throw std::invalid_argument(
         "wall follower parameter min_mu_per_s must be finite and >= 0, got " +
-        Num(params.min_mu_per_s));
+        ExactNumber(params.min_mu_per_s));
   }
 }
 

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
@@ -140,6 +141,16 @@ cv::Mat ReadImageQuiet(const std::string& path, int flags) {
   if (saved >= 0) ::close(saved);
   if (null >= 0) ::close(null);
   return img;
+}
+
+cv::Mat ReadGreyImage(const std::string& path, const std::string& option) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw std::runtime_error(option + ": no such image file '" + path + "'");
+  }
+  cv::Mat grey = ReadImageQuiet(path, cv::IMREAD_GRAYSCALE);
+  if (grey.empty()) throw std::runtime_error(option + ": cannot decode image '" + path + "'");
+  return grey;
 }
 
 }  // namespace wallflow::render

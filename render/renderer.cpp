@@ -1,5 +1,7 @@
 #include "render/renderer.h"
 
+#include "control/frames.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -288,10 +290,7 @@ void Renderer::RenderDepth(const Eigen::Isometry3d& X_WB, cv::Mat& depth_m) cons
 Eigen::Isometry3d BodyPose(const Eigen::Vector3d& p_WB, double yaw_rad, double pitch_rad,
                            double roll_rad) {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
-  X_WB.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
-                   Eigen::AngleAxisd(-pitch_rad, Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
-                      .toRotationMatrix();
+  X_WB.linear() = RotationFromYawPitchRoll(yaw_rad, pitch_rad, roll_rad);
   X_WB.translation() = p_WB;
   return X_WB;
 }

@@ -168,8 +168,8 @@ class Renderer {
   std::unique_ptr<Shading> shading_;
 };
 
-/// X_WB from position (m) and yaw, pitch, roll (rad), the convention of the
-/// command line (apps/run/sense_run.h) and the 3D vehicle: R_WB = Rz(yaw)
+/// X_WB from position (m) and yaw, pitch, roll (rad), the convention of
+/// control/frames.h's RotationFromYawPitchRoll: R_WB = Rz(yaw)
 /// Ry(-pitch) Rx(roll), so positive pitch lifts the nose (FLU body) and positive
 /// roll lowers the right side.
 Eigen::Isometry3d BodyPose(const Eigen::Vector3d& p_WB, double yaw_rad, double pitch_rad = 0.0,

@@ -160,24 +160,24 @@ void Run(const BenchArgs& a) {
 
 void AddBenchCommand(CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "bench",
-      "Run a sweep of `wallflow sim` runs: every combination of the values listed under\n"
-      "'vary' in a YAML sweep file, with the settings under 'fixed', each in its own process\n"
-      "(--jobs at once), and report collisions and clearance grouped by all but the seed.\n"
-      "With no file: the built-in robustness sweep (ideal sensor, corner_room and gaps,\n"
-      "missing-flow on/off, relative flow noise 0-0.4, 5 seeds, 10 min each).\n"
-      "Sweep file:\n"
-      "  fixed: {sensor: ideal, duration: 10min}\n"
-      "  vary: {world: [corner_room, gaps], flow-noise-rel: [0, 0.2], seed: 1..5}\n"
-      "  plot: flow-noise-rel\n"
-      "Writes results.jsonl (one JSON line per run), report.md, plot.png, runs/NNNN/ (each\n"
-      "run's outputs) and logs/ into --out. Ctrl-C stops cleanly; the same command resumes,\n"
-      "skipping runs already complete. --shard i/N runs every N-th run (for N machines);\n"
-      "--merge DIR... combines their results. --slurm submits the sweep to Slurm as a job\n"
-      "array (one task per shard, into OUT/shards/K) and a merge job after it (afterok) that\n"
-      "writes the report into --out; --slurm-dry-run only writes the scripts (OUT/slurm/).\n"
-      "Example: wallflow bench data/configs/bench_rendered.yaml --jobs 2 --out runs/b1");
+  CLI::App* sub = AddCommand(app, "bench", R"(
+Run a sweep of `wallflow sim` runs: every combination of the values listed under
+'vary' in a YAML sweep file, with the settings under 'fixed', each in its own process
+(--jobs at once), and report collisions and clearance grouped by all but the seed.
+With no file: the built-in robustness sweep (ideal sensor, corner_room and gaps,
+missing-flow on/off, relative flow noise 0-0.4, 5 seeds, 10 min each).
+Sweep file:
+  fixed: {sensor: ideal, duration: 10min}
+  vary: {world: [corner_room, gaps], flow-noise-rel: [0, 0.2], seed: 1..5}
+  plot: flow-noise-rel
+Writes results.jsonl (one JSON line per run), report.md, plot.png, runs/NNNN/ (each
+run's outputs) and logs/ into --out. Ctrl-C stops cleanly; the same command resumes,
+skipping runs already complete. --shard i/N runs every N-th run (for N machines);
+--merge DIR... combines their results. --slurm submits the sweep to Slurm as a job
+array (one task per shard, into OUT/shards/K) and a merge job after it (afterok) that
+writes the report into --out; --slurm-dry-run only writes the scripts (OUT/slurm/).
+Example: wallflow bench data/configs/bench_rendered.yaml --jobs 2 --out runs/b1
+)", nullptr, /*last_wins=*/false);
   sub->add_option("sweep", a->sweep, "Sweep file (YAML); default: the built-in robustness sweep");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
   sub->add_option("--jobs", a->jobs, "Runs at once (default: the number of cores)");

@@ -32,15 +32,6 @@ struct FlowArgs {
   std::string method = "dis-fast", camera, truth, threads = "1", out;
 };
 
-cv::Mat ReadGrey(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw std::runtime_error(fmt::format("--frames: no such image file '{}'", path));
-  }
-  cv::Mat g = render::ReadImageQuiet(path, cv::IMREAD_GRAYSCALE);
-  if (g.empty()) throw std::runtime_error(fmt::format("--frames: cannot decode image '{}'", path));
-  return g;
-}
-
 void Run(const FlowArgs& a) {
   if (a.frames.size() != 2) {
     throw std::invalid_argument(
@@ -52,8 +43,8 @@ void Run(const FlowArgs& a) {
   }
   // Validate everything before anything is computed or written.
   auto estimator = vision::MakeFlowEstimator(a.method, {static_cast<int>(threads)});
-  const cv::Mat g0 = ReadGrey(a.frames[0]);
-  const cv::Mat g1 = ReadGrey(a.frames[1]);
+  const cv::Mat g0 = render::ReadGreyImage(a.frames[0], "--frames");
+  const cv::Mat g1 = render::ReadGreyImage(a.frames[1], "--frames");
   if (g0.size() != g1.size()) {
     throw std::invalid_argument(fmt::format("--frames: '{}' is {}x{} but '{}' is {}x{}", a.frames[0],
                                             g0.cols, g0.rows, a.frames[1], g1.cols, g1.rows));
@@ -128,18 +119,16 @@ void AddFlowCommand(CLI::App& app) {
   auto a = std::make_shared<FlowArgs>();
   std::string methods;
   for (const auto& m : vision::FlowMethodNames()) methods += (methods.empty() ? "" : ", ") + m;
-  CLI::App* sub = app.add_subcommand(
-      "flow",
-      "Run one dense optic-flow estimator on two image files (the vision stage on its own).\n"
-      "Writes flow.flo (Middlebury format, pixels from frame A to frame B), flow.png (Middlebury\n"
-      "colour wheel) and summary.json into --out. With --camera SPEC the images are treated as\n"
-      "that camera's (panoramas padded across the seam, fisheyes masked, textureless pixels\n"
-      "marked unknown in flow.flo); with --truth FILE.flo the endpoint error is reported.\n"
-      "Example: wallflow flow --frames data/middlebury/RubberWhale/frame10.png \\\n"
-      "           data/middlebury/RubberWhale/frame11.png --method dis-medium \\\n"
-      "           --truth data/middlebury/RubberWhale/flow10.flo --out runs/rubberwhale");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  CLI::App* sub = AddCommand(app, "flow", R"(
+Run one dense optic-flow estimator on two image files (the vision stage on its own).
+Writes flow.flo (Middlebury format, pixels from frame A to frame B), flow.png (Middlebury
+colour wheel) and summary.json into --out. With --camera SPEC the images are treated as
+that camera's (panoramas padded across the seam, fisheyes masked, textureless pixels
+marked unknown in flow.flo); with --truth FILE.flo the endpoint error is reported.
+Example: wallflow flow --frames data/middlebury/RubberWhale/frame10.png \
+           data/middlebury/RubberWhale/frame11.png --method dis-medium \
+           --truth data/middlebury/RubberWhale/flow10.flo --out runs/rubberwhale
+)", &a->config);
   sub->add_option("--frames", a->frames, "The two image files A B (flow from A to B)")
       ->expected(2)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)

@@ -66,17 +66,15 @@ void Run(const QCurveArgs& a) {
 
 void AddQCurveCommand(CLI::App& app) {
   auto a = std::make_shared<QCurveArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "qcurve",
-      "Compute the raw command q(theta) (eq. 7; with --mask the Section 3 missing-flow form) of\n"
-      "the wall follower for a single infinite wall seen by the ideal sensor, over a full\n"
-      "circle of headings theta, at unit gain (the integral as written, by quadrature over the\n"
-      "bearings). Lists the equilibria (q = 0) with their stability and the basin of theta_r.\n"
-      "Writes qcurve.csv (theta_rad,q), qcurve.png and summary.json into --out.\n"
-      "Example: wallflow qcurve --theta-r 3pi/2 --out runs/fig2\n"
-      "         wallflow qcurve --theta-r 0 --mask 0:40deg,100:130deg --out runs/fig4");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  CLI::App* sub = AddCommand(app, "qcurve", R"(
+Compute the raw command q(theta) (eq. 7; with --mask the Section 3 missing-flow form) of
+the wall follower for a single infinite wall seen by the ideal sensor, over a full
+circle of headings theta, at unit gain (the integral as written, by quadrature over the
+bearings). Lists the equilibria (q = 0) with their stability and the basin of theta_r.
+Writes qcurve.csv (theta_rad,q), qcurve.png and summary.json into --out.
+Example: wallflow qcurve --theta-r 3pi/2 --out runs/fig2
+         wallflow qcurve --theta-r 0 --mask 0:40deg,100:130deg --out runs/fig4
+)", &a->config);
   sub->add_option("--theta-r", a->theta_r,
                   "Desired heading relative to the wall (rad, or 90deg, 3pi/2); 0 = wall on the left")
       ->required();

@@ -28,7 +28,7 @@ namespace {
 
 struct RenderArgs {
   std::string config, world = "corner_room", camera = "equirect:512x256", camera_rotation, pose,
-                      pose2, velocity, angular_velocity, dt = "0.1", out, trajectory;
+                      pose2, velocity, angular_velocity, dt = "0.1", out, trajectory, max_triangles;
   bool allow_missing_textures = false;
   bool grey = false;
   bool no_antialias = false;
@@ -146,6 +146,9 @@ void Run(const RenderArgs& a) {
 
   worlds::LoadOptions load;
   load.allow_missing_textures = a.allow_missing_textures;
+  if (!a.max_triangles.empty()) {
+    load.max_triangles = loop::ParseCount(a.max_triangles, "--max-triangles", false);
+  }
   loop::InstallSigintHandler();
   load.interrupted = [] { return loop::SigintRequested(); };
   worlds::World world = worlds::LoadWorld(a.world, load);
@@ -187,20 +190,18 @@ void Run(const RenderArgs& a) {
 
 void AddRenderCommand(CLI::App& app) {
   auto a = std::make_shared<RenderArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "render",
-      "Render a world through a camera model: image.png (8-bit colour, or grey with --grey),\n"
-      "depth.exr (range along each ray, m; +inf where nothing is hit), textured.png (255 where\n"
-      "the surface has texture), and with --pose2 or --velocity the true forward optic flow\n"
-      "flow.flo (pixels, Middlebury; unknown = 1e10) and valid.png (hit, in view in both\n"
-      "frames, not occluded). With --trajectory FILE (a trajectory.csv from sim) every row is\n"
-      "rendered into numbered files, flow_K from row K to row K+1.\n"
-      "Cameras: equirect:WxH, cylinder:WxH:VFOV, fisheye:WxH:FOV:equidistant|equisolid|\n"
-      "stereographic|orthographic, kb:CALIB.yaml (OpenCV fisheye), pinhole:WxH:HFOV (degrees).\n"
-      "Example: wallflow render --world corner_room --camera equirect:512x256 \\\n"
-      "           --pose 6,1,1,180deg --velocity 1 --dt 0.05 --out runs/r1");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  CLI::App* sub = AddCommand(app, "render", R"(
+Render a world through a camera model: image.png (8-bit colour, or grey with --grey),
+depth.exr (range along each ray, m; +inf where nothing is hit), textured.png (255 where
+the surface has texture), and with --pose2 or --velocity the true forward optic flow
+flow.flo (pixels, Middlebury; unknown = 1e10) and valid.png (hit, in view in both
+frames, not occluded). With --trajectory FILE (a trajectory.csv from sim) every row is
+rendered into numbered files, flow_K from row K to row K+1.
+Cameras: equirect:WxH, cylinder:WxH:VFOV, fisheye:WxH:FOV:equidistant|equisolid|
+stereographic|orthographic, kb:CALIB.yaml (OpenCV fisheye), pinhole:WxH:HFOV (degrees).
+Example: wallflow render --world corner_room --camera equirect:512x256 \
+           --pose 6,1,1,180deg --velocity 1 --dt 0.05 --out runs/r1
+)", &a->config);
   sub->add_option("--world", a->world, "Built-in world name or a mesh/YAML scene file")
       ->capture_default_str();
   sub->add_option("--camera", a->camera, "Camera spec (see above)")->capture_default_str();
@@ -214,6 +215,9 @@ void AddRenderCommand(CLI::App& app) {
   sub->add_option("--dt", a->dt, "Time between the two frames with --velocity (s)")->capture_default_str();
   sub->add_option("--trajectory", a->trajectory, "trajectory.csv (t,x,y,z,yaw[,pitch,roll]) to render row by row");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
+  sub->add_option("--max-triangles", a->max_triangles,
+                  "Most triangles the world may have (default 4,000,000, kMaxWorldTriangles; up to 1e9 "
+                  "where the memory allows: about 150 bytes a triangle)");
   sub->add_flag("--allow-missing-textures", a->allow_missing_textures,
                 "Render materials whose texture file is missing flat (with a warning)");
   sub->add_flag("--grey", a->grey, "Write image.png as 8-bit grey instead of colour");

@@ -118,21 +118,19 @@ void Run(const SenseArgs& a) {
 
 void AddSenseCommand(CLI::App& app) {
   auto a = std::make_shared<SenseArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "sense",
-      "Make one measurement of the translational optic flow on the horizontal circle of\n"
-      "bearings at a pose in a world (ideal sensor: ray-cast ranges, exact flow; rotation\n"
-      "removed exactly), and run the 2D wall follower on it.\n"
-      "Writes circle.csv (alpha_rad,flow,valid; rad/s, anticlockwise positive) and\n"
-      "summary.json (mu, q, E, theta_r, valid fraction) into --out.\n"
-      "--sensor rendered renders two frames --dt apart with --camera, estimates --flow,\n"
-      "derotates with a gyro reading of --angular-velocity, and also writes frame0.png,\n"
-      "frame1.png, flow.png and circle.png (measured over ideal; RMS difference in summary).\n"
-      "--frames A B --camera SPEC --gyro WX,WY,WZ --dt DT: the same from two image files.\n"
-      "Example: wallflow sense --world long_wall --pose 0,0,1,0 --velocity 1 --out runs/s1\n"
-      "         wallflow sense --sensor rendered --world corridor --pose 5,0.25,1,0 --velocity 1");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  CLI::App* sub = AddCommand(app, "sense", R"(
+Make one measurement of the translational optic flow on the horizontal circle of
+bearings at a pose in a world (ideal sensor: ray-cast ranges, exact flow; rotation
+removed exactly), and run the 2D wall follower on it.
+Writes circle.csv (alpha_rad,flow,valid; rad/s, anticlockwise positive) and
+summary.json (mu, q, E, theta_r, valid fraction) into --out.
+--sensor rendered renders two frames --dt apart with --camera, estimates --flow,
+derotates with a gyro reading of --angular-velocity, and also writes frame0.png,
+frame1.png, flow.png and circle.png (measured over ideal; RMS difference in summary).
+--frames A B --camera SPEC --gyro WX,WY,WZ --dt DT: the same from two image files.
+Example: wallflow sense --world long_wall --pose 0,0,1,0 --velocity 1 --out runs/s1
+         wallflow sense --sensor rendered --world corridor --pose 5,0.25,1,0 --velocity 1
+)", &a->config);
   auto* world = sub->add_option("--world", a->world, "Built-in world name or a mesh/YAML scene file")
                     ->capture_default_str();
   sub->add_option("--pose", a->pose,

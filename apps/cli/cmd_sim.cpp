@@ -23,7 +23,7 @@ struct SimArgs {
                       max_yaw_rate = "0", camera = "cylinder:360x48:60",
                       flow = "dis-fast", flow_threads = "1", image_noise = "0",
                       gyro_noise = "0", gyro_bias = "0,0,0", missing_flow = "on",
-                      preset = "auto";
+                      preset = "auto", max_triangles;
   // Expert overrides of the preset; empty: the preset's value.
   std::string antipode_policy, limit_mu_drop, lambda_on_regulated_mu, far_fit_ratio,
       side_hold_coverage, no_data, belief_filter, belief_min_coverage;
@@ -36,16 +36,7 @@ std::string WorldList() {
   return s;
 }
 
-std::uint64_t ParseCount(const std::string& text, const char* option, bool allow_zero) {
-  const double v = loop::ParseFinite(text, option);
-  if (v != static_cast<double>(static_cast<std::uint64_t>(v < 0 ? 0 : v)) || v < 0 ||
-      (!allow_zero && v == 0) || v > 1e15) {
-    throw std::invalid_argument(std::string(option) + ": expected a " +
-                                (allow_zero ? "non-negative" : "positive") + " integer (got '" +
-                                text + "')");
-  }
-  return static_cast<std::uint64_t>(v);
-}
+using loop::ParseCount;
 
 std::optional<bool> ParseOnOff(const std::string& text, const char* option) {
   if (text.empty()) return std::nullopt;
@@ -77,6 +68,7 @@ void SetControllerOverrides(const SimArgs& a, loop::SimConfig* c) {
 void Run(const SimArgs& a) {
   loop::SimConfig c;
   c.world = a.world;
+  if (!a.max_triangles.empty()) c.max_triangles = ParseCount(a.max_triangles, "--max-triangles", false);
   if (!a.start.empty()) {
     const auto v = loop::ParseList(a.start, "--start", 3, 3, 2);
     c.start = Eigen::Vector3d(v[0], v[1], v[2]);
@@ -201,24 +193,25 @@ void AddControllerOverrides(CLI::App* sub, SimArgs* a) {
 
 void AddSimCommand(CLI::App& app) {
   auto a = std::make_shared<SimArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "sim",
-      "Fly the paper's 2D closed loop: a unicycle at constant speed, level at --height, steered\n"
-      "by the wide-field wall follower. --sensor rendered (the default): each step renders the\n"
-      "--camera image, estimates optic flow (--flow) against the previous frame, derotates it\n"
-      "with a simulated gyro and resamples it onto --bearings directions; --sensor ideal: exact\n"
-      "translational flow at the bearings (the paper's simulator), optionally with noise.\n"
-      "With no arguments: 60 s with the rendered sensor in the built-in corner_room.\n"
-      "Writes trajectory.csv, summary.json, map.png (and video.mp4 with --video) into --out.\n"
-      "A collision is counted when the vehicle's disc (--radius) touches a wall; the vehicle then\n"
-      "bounces (heading mirrored about the wall normal, pushed out) and flies on.\n"
-      "Ctrl-C stops cleanly: the outputs hold every completed step and \"interrupted\": true.\n"
-      "Example: wallflow sim --world corridor --duration 20min --distance 1.2 --out runs/c1");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  CLI::App* sub = AddCommand(app, "sim", R"(
+Fly the paper's 2D closed loop: a unicycle at constant speed, level at --height, steered
+by the wide-field wall follower. --sensor rendered (the default): each step renders the
+--camera image, estimates optic flow (--flow) against the previous frame, derotates it
+with a simulated gyro and resamples it onto --bearings directions; --sensor ideal: exact
+translational flow at the bearings (the paper's simulator), optionally with noise.
+With no arguments: 60 s with the rendered sensor in the built-in corner_room.
+Writes trajectory.csv, summary.json, map.png (and video.mp4 with --video) into --out.
+A collision is counted when the vehicle's disc (--radius) touches a wall; the vehicle then
+bounces (heading mirrored about the wall normal, pushed out) and flies on.
+Ctrl-C stops cleanly: the outputs hold every completed step and "interrupted": true.
+Example: wallflow sim --world corridor --duration 20min --distance 1.2 --out runs/c1
+)", &a->config);
   sub->add_option("--world", a->world,
                   "Built-in world (" + WorldList() + ") or a mesh/YAML scene file")
       ->capture_default_str();
+  sub->add_option("--max-triangles", a->max_triangles,
+                  "Most triangles the world may have (default 4,000,000, kMaxWorldTriangles; up to 1e9 "
+                  "where the memory allows: about 150 bytes a triangle)");
   sub->add_option("--start", a->start,
                   "Start pose X,Y,YAW (m, m, rad or deg suffix); default: the world's start");
   sub->add_option("--height", a->height, "Flight height z (m)")->capture_default_str();

@@ -51,14 +51,7 @@ void RejectGiven(const CLI::App* sub, const std::vector<std::string>& names,
   }
 }
 
-std::uint64_t ParseCount(const std::string& text, const char* option, bool allow_zero) {
-  const double v = loop::ParseFinite(text, option);
-  if (v < 0 || v != std::floor(v) || (!allow_zero && v == 0) || v > 1e15) {
-    throw std::invalid_argument(fmt::format("{}: expected a {} integer (got '{}')", option,
-                                            allow_zero ? "non-negative" : "positive", text));
-  }
-  return static_cast<std::uint64_t>(v);
-}
+using loop::ParseCount;
 
 /// "AxE", e.g. 64x32.
 std::pair<std::size_t, std::size_t> ParseSphereGrid(const std::string& text) {
@@ -107,6 +100,7 @@ void RunSim3DCommand(const CLI::App* sub, const Controller3DArgs& a) {
     RejectGiven(sub, rendered_only, "3d --sensor ideal", "a rendered-sensor option");
   }
   if (Given(sub, "--world", &v)) c.world = v;
+  if (Given(sub, "--max-triangles", &v)) c.max_triangles = ParseCount(v, "--max-triangles", false);
   if (Given(sub, "--start", &v)) {
     const auto s = loop::ParseList(v, "--start", 4, 5, 3);
     c.start_p_W = Eigen::Vector3d(s[0], s[1], s[2]);

@@ -44,13 +44,12 @@ void Run(const TelemetryArgs& a) {
 
 void AddTelemetryCommand(CLI::App& app) {
   auto a = std::make_shared<TelemetryArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "telemetry",
-      "Read the GoPro telemetry (GPMF track) of an MP4 or QuickTime file: writes gyro.csv and\n"
-      "accl.csv (t_s,c0,c1,c2: seconds from the first payload, values in stored axis order, in\n"
-      "SIUN units), cori.csv (t_s,w,x,y,z) when present, and telemetry.json (docs/video.md).\n"
-      "Example: wallflow telemetry --video data/gopro/karma.mp4 --out runs/karma-telemetry");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  CLI::App* sub = AddCommand(app, "telemetry", R"(
+Read the GoPro telemetry (GPMF track) of an MP4 or QuickTime file: writes gyro.csv and
+accl.csv (t_s,c0,c1,c2: seconds from the first payload, values in stored axis order, in
+SIUN units), cori.csv (t_s,w,x,y,z) when present, and telemetry.json (docs/video.md).
+Example: wallflow telemetry --video data/gopro/karma.mp4 --out runs/karma-telemetry
+)", nullptr);
   sub->add_option("--video", a->video, "Video file with a GPMF track (MP4 or MOV)")->required();
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");
   sub->callback([a] { Run(*a); });

@@ -89,15 +89,13 @@ void Run(const VideoArgs& a) {
 
 void AddVideoCommand(CLI::App& app) {
   auto a = std::make_shared<VideoArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "video",
-      "Process a recorded video with its gyro log: dense flow of every frame pair, derotation\n"
-      "with the gyro integrated over the frame interval, the circle of bearings in the body's\n"
-      "horizontal plane (bearings out of view are missing flow), and the 2D wall follower.\n"
-      "Writes commands.csv, summary.json and overlay.mp4 into --out (docs/video.md).\n"
-      "Example: wallflow video --video data/gopro/karma.mp4 --out runs/karma");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  CLI::App* sub = AddCommand(app, "video", R"(
+Process a recorded video with its gyro log: dense flow of every frame pair, derotation
+with the gyro integrated over the frame interval, the circle of bearings in the body's
+horizontal plane (bearings out of view are missing flow), and the 2D wall follower.
+Writes commands.csv, summary.json and overlay.mp4 into --out (docs/video.md).
+Example: wallflow video --video data/gopro/karma.mp4 --out runs/karma
+)", &a->config);
   sub->add_option("--video", a->video, "Video file (MP4, MKV, ...; decoded with FFmpeg)")->required();
   sub->add_option("--camera", a->camera,
                   "Camera spec of the video (its size must be the video's), or auto: a shipped\n"

@@ -142,17 +142,15 @@ void Run(const WorldsArgs& a) {
 
 void AddWorldsCommand(CLI::App& app) {
   auto a = std::make_shared<WorldsArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "worlds",
-      "Write one generated world (the one --world gen:FAMILY:SEED flies) as files:\n"
-      "world.yaml (a scene `--world DIR/world.yaml` loads: start pose, is_3d), world.obj +\n"
-      "world.mtl + textures/*.png, textureless.obj for the textureless sections, walls.csv\n"
-      "(the horizontal slice at the start height), top.png (that slice with the start),\n"
-      "elevation.png (3D families) and world.json (counts, texture classes).\n"
-      "Families: rooms, halls (2D); basins, canyons, hills (3D). docs/worlds.md.\n"
-      "Example: wallflow worlds --family rooms --seed 7 --out runs/rooms7");
-  sub->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  sub->add_option("--config", a->config, "YAML file of option: value settings (lower precedence)");
+  CLI::App* sub = AddCommand(app, "worlds", R"(
+Write one generated world (the one --world gen:FAMILY:SEED flies) as files:
+world.yaml (a scene `--world DIR/world.yaml` loads: start pose, is_3d), world.obj +
+world.mtl + textures/*.png, textureless.obj for the textureless sections, walls.csv
+(the horizontal slice at the start height), top.png (that slice with the start),
+elevation.png (3D families) and world.json (counts, texture classes).
+Families: rooms, halls (2D); basins, canyons, hills (3D). docs/worlds.md.
+Example: wallflow worlds --family rooms --seed 7 --out runs/rooms7
+)", &a->config);
   sub->add_option("--family", a->family, "rooms, halls, basins, canyons or hills");
   sub->add_option("--seed", a->seed, "Integer in [0, 2^32); 1-200 development, 1001-1100 test");
   sub->add_option("--out", a->out, "Output folder (default: a fresh folder under runs/)");

@@ -5,8 +5,18 @@
 /// message on one line and exits non-zero.
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <string_view>
 
 namespace wallflow::apps {
+
+/// Registers the subcommand `name` with the conventions the commands share:
+/// its --help text, written in the source as a raw string whose first and last
+/// lines are empty (they are dropped); the last of a repeated option wins
+/// unless `last_wins` is false; and, when `config` is given, --config FILE,
+/// YAML option: value settings of lower precedence than the command line.
+CLI::App* AddCommand(CLI::App& app, const std::string& name, std::string_view help,
+                     std::string* config, bool last_wins = true);
 
 void AddSimCommand(CLI::App& app);
 void AddQCurveCommand(CLI::App& app);

@@ -68,6 +68,7 @@ const std::vector<OptionLimit>& OptionLimits() {
       {"--pose", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
       {"--pose2", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
       {"--start", -1e5, 1e5, "m", "kMaxWorldCoordinate_m: 1e5 m"},
+      {"--max-triangles", 0.0, 1e9, "", "kMaxTrianglesOverride: 1e9"},
   };
   return limits;
 }
@@ -90,6 +91,14 @@ double ParseFinite(std::string_view text, std::string_view option) {
   if (!std::isfinite(v)) Fail(option, text, "must be finite");
   CheckLimit(v, text, option);
   return v;
+}
+
+std::uint64_t ParseCount(std::string_view text, std::string_view option, bool allow_zero) {
+  const double v = ParseFinite(text, option);
+  if (v < 0 || v != std::floor(v) || (!allow_zero && v == 0) || v > 1e15) {
+    Fail(option, text, allow_zero ? "expected a non-negative integer" : "expected a positive integer");
+  }
+  return static_cast<std::uint64_t>(v);
 }
 
 double ParseDurationS(std::string_view text, std::string_view option) {

@@ -5,6 +5,7 @@
 /// std::invalid_argument with a one-line message naming the option and the value.
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -35,6 +36,10 @@ inline constexpr double kMaxAngle_rad = 1e6;
 /// A finite double (no NaN, no inf) within the option's OptionLimit, if it has
 /// one. `option` names the culprit in errors.
 double ParseFinite(std::string_view text, std::string_view option);
+
+/// A whole number >= 0 (> 0 unless allow_zero) and at most 1e15, within the
+/// option's OptionLimit if it has one.
+std::uint64_t ParseCount(std::string_view text, std::string_view option, bool allow_zero);
 
 /// A duration in seconds in [kMinDuration_s, kMaxDuration_s]: plain seconds ("90", "2.5"), or with a unit
 /// suffix s, min, h ("90s", "20min", "1.5h", "12h").

@@ -16,6 +16,7 @@
 
 #include "apps/sim/closed_loop.h"
 #include "apps/io/plots.h"
+#include "control/frames.h"
 #include "render/scene.h"
 #include "vision/camera_model.h"
 #include "vision/flow_colour.h"
@@ -28,15 +29,6 @@ namespace {
 
 /// Closest a sensed pose may be to a surface (m).
 constexpr double kMinSenseClearance_m = 1e-3;
-
-cv::Mat ReadGrey(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw std::runtime_error(fmt::format("--frames: no such image file '{}'", path));
-  }
-  cv::Mat g = render::ReadImageQuiet(path, cv::IMREAD_GRAYSCALE);
-  if (g.empty()) throw std::runtime_error(fmt::format("--frames: cannot decode image '{}'", path));
-  return g;
-}
 
 void CheckDt(double dt_s) {
   if (!std::isfinite(dt_s) || !(dt_s > 0)) {
@@ -62,8 +54,8 @@ SenseResult SenseFrames(const SenseConfig& c) {
   const RenderedSensorParams p = RenderedParams(c);
   const vision::CameraRig rig{vision::CameraModel::Parse(p.camera), p.R_BC};
   auto estimator = vision::MakeFlowEstimator(p.flow_method, {p.flow_threads});
-  const cv::Mat g0 = ReadGrey(c.frames[0]);
-  const cv::Mat g1 = ReadGrey(c.frames[1]);
+  const cv::Mat g0 = render::ReadGreyImage(c.frames[0], "--frames");
+  const cv::Mat g1 = render::ReadGreyImage(c.frames[1], "--frames");
   for (std::size_t k = 0; k < 2; ++k) {
     const cv::Mat& g = k == 0 ? g0 : g1;
     if (g.cols != rig.model.width() || g.rows != rig.model.height()) {
@@ -192,13 +184,6 @@ control::ControllerPreset ResolvePreset(const SenseConfig& c) {
   if (c.preset != "auto") return control::ParseControllerPreset(c.preset, "--preset");
   return c.sensor == "rendered" || !c.frames.empty() ? control::ControllerPreset::kRobust
                                                      : control::ControllerPreset::kPaper;
-}
-
-Eigen::Matrix3d RotationFromYawPitchRoll(double yaw_rad, double pitch_rad, double roll_rad) {
-  return (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(-pitch_rad, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
 }
 
 SenseResult Sense(const SenseConfig& c) {

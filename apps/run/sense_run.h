@@ -41,9 +41,6 @@ struct SenseConfig {
   std::string preset = "auto";
 };
 
-/// R_WB from yaw (about +Z_W), pitch (positive nose up) and roll (about +x_B, positive
-/// right side down): R_WB = Rz(yaw) Ry(-pitch) Rx(roll).
-Eigen::Matrix3d RotationFromYawPitchRoll(double yaw_rad, double pitch_rad, double roll_rad);
 
 /// What the rendered sensor (or the --frames path) saw, beside the ideal.
 struct RenderedSense {

@@ -186,9 +186,9 @@ std::string Trajectory3DRow(const ClosedLoop3DSample& f, bool collision, Laws3D 
 
 nlohmann::ordered_json RunSim3D(const Sim3DConfig& config, const SimRunOptions& options) {
   ValidateSim3DConfig(config);  // Cheap checks before the world loads.
-  worlds::LoadOptions load;
-  load.interrupted = options.should_stop;  // Ctrl-C while a large scene loads.
-  const worlds::World world = worlds::LoadWorld(config.world, load);
+  // Ctrl-C while a large scene loads stops the loading.
+  const worlds::World world = worlds::LoadWorld(
+      config.world, {.interrupted = options.should_stop, .max_triangles = config.max_triangles});
   return RunSim3D(world, config, options);
 }
 

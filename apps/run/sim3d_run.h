@@ -28,6 +28,7 @@ Laws3D ResolveLaws3D(Laws3D laws, const worlds::World& world);
 /// The settings of a 3D run, SI units (the CLI's option names in comments).
 struct Sim3DConfig {
   std::string world = "canyon";         ///< --world: built-in name or file
+  std::size_t max_triangles = 0;        ///< --max-triangles; 0: kMaxWorldTriangles
   /// --start X,Y,Z,YAW[,PITCH] (m, rad); empty: the world's start pose, pitch 0.
   std::optional<Eigen::Vector3d> start_p_W;
   double start_yaw_rad = 0, start_pitch_rad = 0;

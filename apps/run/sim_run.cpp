@@ -74,9 +74,9 @@ std::string TrajectoryRow(const StepRecord& r, const WallGeometry& wall, double 
 
 nlohmann::ordered_json RunSim(const SimConfig& config, const SimRunOptions& options) {
   ValidateSimConfig(config);  // Cheap checks before the world loads.
-  worlds::LoadOptions load;
-  load.interrupted = options.should_stop;  // Ctrl-C while a large scene loads.
-  const worlds::World world = worlds::LoadWorld(config.world, load);
+  // Ctrl-C while a large scene loads stops the loading.
+  const worlds::World world = worlds::LoadWorld(
+      config.world, {.interrupted = options.should_stop, .max_triangles = config.max_triangles});
   return RunSim(world, config, options);
 }
 

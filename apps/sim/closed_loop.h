@@ -29,6 +29,7 @@ using vision::StageTimes;
 /// Everything a 2D run is a function of (with the world). SI units.
 struct SimConfig {
   std::string world = "corner_room";        ///< Built-in name or file path.
+  std::size_t max_triangles = 0;            ///< Of the world; 0: kMaxWorldTriangles.
   std::optional<Eigen::Vector3d> start;     ///< (x_W m, y_W m, yaw rad); default: the world's start.
   double height_m = 1.0;                    ///< Flight height z_W.
   double duration_s = 60.0;                 ///< Simulated time.

@@ -53,6 +53,20 @@ TEST_F(Hostile, NumericOptionsBeyondTheirRangeNameTheLimit) {
   ExpectFailure("sim --controller 3d --world canyon --duration 0.001", {"--duration", "no control step"});
 }
 
+TEST_F(Hostile, TriangleLimitHasAnExplicitOverride) {
+  // corner_room has more than 2 triangles: the lowered limit refuses it and
+  // names the option; the override itself has a ceiling.
+  ExpectFailure("sim --sensor ideal --duration 1s --max-triangles 2", {"--max-triangles", "limit of 2"});
+  ExpectFailure("sim --controller 3d --world canyon --duration 1s --max-triangles 2",
+                {"--max-triangles", "limit of 2"});
+  ExpectFailure("render --world corner_room --pose 6,1,1,0 --max-triangles 2",
+                {"--max-triangles", "limit of 2"});
+  ExpectFailure("render --pose 6,1,1,0 --max-triangles 2e9", {"--max-triangles", "kMaxTrianglesOverride"});
+  const Result ok = Run("sim --sensor ideal --duration 1s --no-map --max-triangles 1000000000 --out " +
+                        (dir_ / "ok").string());
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}
+
 TEST_F(Hostile, SenseOnAWallIsAClearError) {
   // corner_room's south wall is the plane y = 0 (docs/worlds.md).
   ExpectFailure("sense --world corner_room --velocity 1 --pose 5,0,1,0", {"--pose", "kMinSenseClearance_m"});
