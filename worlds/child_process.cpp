@@ -10,6 +10,7 @@
 #endif
 
 #include <cerrno>
+#include <cstdio>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -48,6 +49,17 @@ void WriteAll(int fd, const char* p, std::size_t n) {
   }
 }
 
+/// This process's address-space size, bytes (/proc/self/statm); 0 if unknown.
+std::size_t MappedBytes() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return 0;
+  unsigned long pages = 0;
+  const bool ok = std::fscanf(f, "%lu", &pages) == 1;
+  std::fclose(f);
+  const long page = ::sysconf(_SC_PAGESIZE);
+  return ok && page > 0 ? pages * static_cast<std::size_t>(page) : 0;
+}
+
 [[noreturn]] void ChildMain(const std::function<std::string()>& work, const ChildLimits& limits,
                             int fd) {
   // Ctrl-C reaches the whole process group: the parent sees it and kills us.
@@ -58,7 +70,10 @@ void WriteAll(int fd, const char* p, std::size_t n) {
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive a parent killed by SIGKILL
 #endif
   if (limits.memory_bytes > 0 && !kAddressSanitizer) {
-    const rlimit rl{limits.memory_bytes, limits.memory_bytes};
+    // On top of what the parent had mapped when it forked (a Python process or
+    // a long run may already hold gigabytes the child never touches).
+    const std::size_t limit = MappedBytes() + limits.memory_bytes;
+    const rlimit rl{limit, limit};
     ::setrlimit(RLIMIT_AS, &rl);
   }
   char tag = kAnswer;

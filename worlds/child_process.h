@@ -15,9 +15,9 @@ namespace wallflow::worlds {
 struct ChildLimits {
   /// Wall-clock deadline for the child, seconds; it is killed when it passes.
   double timeout_s = 120.0;
-  /// Address-space limit of the child (RLIMIT_AS), bytes; 0 for none. Not
-  /// applied under AddressSanitizer, whose shadow memory needs the address
-  /// space.
+  /// How far the child may grow its address space beyond the parent's at the
+  /// fork (RLIMIT_AS), bytes; 0 for no limit. Not applied under
+  /// AddressSanitizer, whose shadow memory needs the address space.
   std::size_t memory_bytes = 0;
 };
 
