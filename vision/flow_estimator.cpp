@@ -21,6 +21,7 @@ using Factory = std::function<cv::Ptr<cv::DenseOpticalFlow>()>;
 struct MethodSpec {
   const char* name;
   Factory make;
+  int dis_preset;     ///< cv::DISOpticalFlow preset, or -1 for a method that is not DIS.
   bool colour_input;  ///< The OpenCV method wants CV_8UC3 (RLOF's cross support, SimpleFlow).
   int min_side_px;
 };
@@ -33,20 +34,16 @@ struct MethodSpec {
 // in malloc; 56 and 64 rows work), so it gets 64.
 const std::vector<MethodSpec>& Methods() {
   static const std::vector<MethodSpec> methods = {
-      {"dis-ultrafast",
-       [] { return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_ULTRAFAST); }, false,
-       16},
-      {"dis-fast", [] { return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_FAST); },
-       false, 16},
-      {"dis-medium",
-       [] { return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM); }, false, 16},
-      {"farneback", [] { return cv::FarnebackOpticalFlow::create(); }, false, 16},
-      {"tvl1", [] { return cv::optflow::createOptFlow_DualTVL1(); }, false, 16},
-      {"deepflow", [] { return cv::optflow::createOptFlow_DeepFlow(); }, false, 32},
-      {"pcaflow", [] { return cv::optflow::createOptFlow_PCAFlow(); }, false, 64},
-      {"rlof", [] { return cv::optflow::DenseRLOFOpticalFlow::create(); }, true, 16},
-      {"simpleflow", [] { return cv::optflow::createOptFlow_SimpleFlow(); }, true, 32},
-      {"sparsetodense", [] { return cv::optflow::createOptFlow_SparseToDense(); }, false, 16},
+      {"dis-ultrafast", nullptr, cv::DISOpticalFlow::PRESET_ULTRAFAST, false, 16},
+      {"dis-fast", nullptr, cv::DISOpticalFlow::PRESET_FAST, false, 16},
+      {"dis-medium", nullptr, cv::DISOpticalFlow::PRESET_MEDIUM, false, 16},
+      {"farneback", [] { return cv::FarnebackOpticalFlow::create(); }, -1, false, 16},
+      {"tvl1", [] { return cv::optflow::createOptFlow_DualTVL1(); }, -1, false, 16},
+      {"deepflow", [] { return cv::optflow::createOptFlow_DeepFlow(); }, -1, false, 32},
+      {"pcaflow", [] { return cv::optflow::createOptFlow_PCAFlow(); }, -1, false, 64},
+      {"rlof", [] { return cv::optflow::DenseRLOFOpticalFlow::create(); }, -1, true, 16},
+      {"simpleflow", [] { return cv::optflow::createOptFlow_SimpleFlow(); }, -1, true, 32},
+      {"sparsetodense", [] { return cv::optflow::createOptFlow_SparseToDense(); }, -1, false, 16},
   };
   return methods;
 }
@@ -67,13 +64,31 @@ class ScopedCvThreads {
   int previous_;
 };
 
+/// A DIS preset with the overrides applied.
+cv::Ptr<cv::DISOpticalFlow> MakeDis(int preset, const DisOverrides& o) {
+  cv::Ptr<cv::DISOpticalFlow> d = cv::DISOpticalFlow::create(preset);
+  if (o.finest_scale >= 0) d->setFinestScale(o.finest_scale);
+  if (o.patch_size > 0) d->setPatchSize(o.patch_size);
+  if (o.patch_stride > 0) d->setPatchStride(o.patch_stride);
+  if (o.variational_refinement_iter >= 0) d->setVariationalRefinementIterations(o.variational_refinement_iter);
+  if (o.mean_normalization >= 0) d->setUseMeanNormalization(o.mean_normalization != 0);
+  return d;
+}
+
 class OpenCvFlowEstimator final : public FlowEstimator {
  public:
-  OpenCvFlowEstimator(const MethodSpec& spec, const FlowEstimatorOptions& options)
-      : spec_(spec), options_(options) {}
+  OpenCvFlowEstimator(const MethodSpec& spec, const FlowEstimatorOptions& options,
+                      const DisOverrides& dis)
+      : spec_(spec), options_(options), dis_(dis) {
+    if (spec_.dis_preset >= 0) {
+      const cv::Ptr<cv::DISOpticalFlow> d = MakeDis(spec_.dis_preset, dis_);
+      texture_scale_ = {d->getFinestScale(), d->getPatchSize(), d->getUseMeanNormalization()};
+    }
+  }
 
   std::string_view name() const override { return spec_.name; }
   int min_side_px() const override { return spec_.min_side_px; }
+  TextureScale texture_scale() const override { return texture_scale_; }
 
   PixelFlow Estimate(const cv::Mat& grey0, const cv::Mat& grey1) override {
     const std::string who = std::string("flow method ") + spec_.name + ": ";
@@ -97,7 +112,11 @@ class OpenCvFlowEstimator final : public FlowEstimator {
     // A fresh OpenCV instance per image size: DIS keeps per-size buffers and has
     // crashed when one instance was reused across sizes.
     if (!algorithm_ || size_ != grey0.size()) {
-      algorithm_ = spec_.make();
+      if (spec_.dis_preset >= 0) {
+        algorithm_ = MakeDis(spec_.dis_preset, dis_);
+      } else {
+        algorithm_ = spec_.make();
+      }
       size_ = grey0.size();
     }
     ScopedCvThreads threads(options_.num_threads);
@@ -126,8 +145,10 @@ class OpenCvFlowEstimator final : public FlowEstimator {
  private:
   const MethodSpec& spec_;
   FlowEstimatorOptions options_;
+  DisOverrides dis_;
   cv::Ptr<cv::DenseOpticalFlow> algorithm_;
   cv::Size size_;
+  TextureScale texture_scale_;
 };
 
 }  // namespace
@@ -140,12 +161,23 @@ std::vector<std::string> FlowMethodNames() {
 
 std::unique_ptr<FlowEstimator> MakeFlowEstimator(const std::string& name,
                                                  const FlowEstimatorOptions& options) {
+  return MakeFlowEstimator(name, options, DisOverrides{});
+}
+
+std::unique_ptr<FlowEstimator> MakeFlowEstimator(const std::string& name,
+                                                 const FlowEstimatorOptions& options,
+                                                 const DisOverrides& d) {
+  if (d.finest_scale > 8 || d.patch_size == 0 || d.patch_size == 1 || d.patch_stride == 0 ||
+      (d.patch_size > 0 && d.patch_stride > d.patch_size) || d.mean_normalization > 1) {
+    throw std::invalid_argument("DIS overrides: finest scale must be <= 8, patch size >= 2, patch "
+                                "stride in [1, patch size] and mean normalisation 0, 1 or negative");
+  }
   if (options.num_threads < 1) {
     throw std::invalid_argument("flow estimator threads must be >= 1, got " +
                                 std::to_string(options.num_threads));
   }
   for (const auto& m : Methods()) {
-    if (name == m.name) return std::make_unique<OpenCvFlowEstimator>(m, options);
+    if (name == m.name) return std::make_unique<OpenCvFlowEstimator>(m, options, d);
   }
   std::string known;
   for (const auto& m : Methods()) known += (known.empty() ? "" : ", ") + std::string(m.name);

@@ -59,6 +59,15 @@ CameraFlow::CameraFlow(const CameraModel& camera, std::unique_ptr<FlowEstimator>
                                   camera_.spec());
     }
   }
+  row_begin_ = params_.row_begin;
+  row_end_ = params_.row_end < 0 ? camera_.height() : params_.row_end;
+  if (row_begin_ < 0 || row_end_ > camera_.height() || row_end_ - row_begin_ < estimator_->min_side_px()) {
+    throw std::invalid_argument("CameraFlow: row band [" + std::to_string(row_begin_) + ", " +
+                                std::to_string(row_end_) + ") must lie in the " +
+                                std::to_string(camera_.height()) + " rows of " + camera_.spec() +
+                                " and hold at least " + std::to_string(estimator_->min_side_px()) +
+                                " rows for " + std::string(estimator_->name()));
+  }
   camera_mask_ = ImageCircleMask(camera_, params_.rim_margin_px);
 }
 
@@ -72,18 +81,31 @@ PixelFlow CameraFlow::Estimate(const cv::Mat& grey0, const cv::Mat& grey1) {
                                   std::to_string(expected.height));
     }
   }
-  const cv::Mat p0 = pad_px_ > 0 ? PadSeam(grey0, pad_px_) : grey0;
-  const cv::Mat p1 = pad_px_ > 0 ? PadSeam(grey1, pad_px_) : grey1;
+  const bool band = row_begin_ > 0 || row_end_ < camera_.height();
+  const cv::Range rows(row_begin_, row_end_);
+  // Row bands are copied: OpenCV's DIS needs continuous images.
+  const cv::Mat b0 = band ? grey0.rowRange(rows).clone() : grey0;
+  const cv::Mat b1 = band ? grey1.rowRange(rows).clone() : grey1;
+  const cv::Mat p0 = pad_px_ > 0 ? PadSeam(b0, pad_px_) : b0;
+  const cv::Mat p1 = pad_px_ > 0 ? PadSeam(b1, pad_px_) : b1;
   PixelFlow padded = estimator_->Estimate(p0, p1);
-  cv::Mat valid = padded.valid & TextureMask(p0, params_.validity);
+  cv::Mat valid = padded.valid & TextureMask(p0, params_.validity, estimator_->texture_scale());
   if (params_.validity.max_forward_backward_px > 0.0) {
     const PixelFlow backward = estimator_->Estimate(p1, p0);
     valid &= ForwardBackwardMask(padded.flow_px_per_frame, backward.flow_px_per_frame,
                                  params_.validity.max_forward_backward_px);
   }
   PixelFlow out;
-  out.flow_px_per_frame = CropSeam(padded.flow_px_per_frame, pad_px_).clone();
-  out.valid = CropSeam(valid, pad_px_) & camera_mask_;
+  if (!band) {
+    out.flow_px_per_frame = CropSeam(padded.flow_px_per_frame, pad_px_).clone();
+    out.valid = CropSeam(valid, pad_px_) & camera_mask_;
+    return out;
+  }
+  out.flow_px_per_frame = cv::Mat(expected, CV_32FC2, cv::Scalar(0, 0));
+  out.valid = cv::Mat(expected, CV_8UC1, cv::Scalar(0));
+  CropSeam(padded.flow_px_per_frame, pad_px_).copyTo(out.flow_px_per_frame.rowRange(rows));
+  cv::Mat band_valid = out.valid.rowRange(rows);
+  cv::bitwise_and(CropSeam(valid, pad_px_), camera_mask_.rowRange(rows), band_valid);
   return out;
 }
 

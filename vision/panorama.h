@@ -5,6 +5,7 @@
 /// marked invalid.
 
 #include <memory>
+#include <utility>
 
 #include <opencv2/core.hpp>
 
@@ -40,17 +41,24 @@ struct CameraFlowParams {
   int seam_pad_px = -1;
   /// Pixels dropped inside a fisheye's image-circle rim.
   int rim_margin_px = 3;
+  /// The rows [row_begin, row_end) on which flow is estimated (row_end < 0: to the
+  /// bottom); the other rows are invalid. A consumer that reads only a band of the
+  /// image (the 2D sensor's horizon circle) saves the flow's cost on the rest.
+  int row_begin = 0;
+  int row_end = -1;
   ValidityParams validity;
 };
 
 /// One flow estimator applied to one camera's images: pads across the seam of
-/// a wrapping panorama before estimating (and checks texture and
-/// forward-backward consistency on the padded images, so validity is also
-/// continuous across the seam), crops after, and marks invalid every pixel
-/// outside the image circle, without texture, or inconsistent. Move-only.
+/// a wrapping panorama before estimating (and checks texture, at the estimator's
+/// texture_scale(), and forward-backward consistency on the padded images, so
+/// validity is also continuous across the seam), crops after, and marks invalid
+/// every pixel outside the image circle or the row band, without texture, or
+/// inconsistent. Move-only.
 class CameraFlow {
  public:
-  /// Throws std::invalid_argument if estimator is null or the seam pad exceeds the width.
+  /// Throws std::invalid_argument if estimator is null, the seam pad exceeds the width
+  /// or the row band is empty or outside the image.
   CameraFlow(const CameraModel& camera, std::unique_ptr<FlowEstimator> estimator,
              const CameraFlowParams& params = {});
 
@@ -63,12 +71,15 @@ class CameraFlow {
   /// The image-circle mask (see ImageCircleMask).
   const cv::Mat& camera_mask() const { return camera_mask_; }
   int seam_pad_px() const { return pad_px_; }
+  /// The row band flow is estimated on, [first, second).
+  std::pair<int, int> rows() const { return {row_begin_, row_end_}; }
 
  private:
   CameraModel camera_;
   std::unique_ptr<FlowEstimator> estimator_;
   CameraFlowParams params_;
   int pad_px_ = 0;
+  int row_begin_ = 0, row_end_ = 0;
   cv::Mat camera_mask_;
 };
 

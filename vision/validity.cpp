@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -10,22 +11,106 @@
 
 namespace wallflow::vision {
 
-cv::Mat TextureMask(const cv::Mat& grey, const ValidityParams& params) {
+cv::Mat PredictedFlowSd(const cv::Mat& grey, const ValidityParams& params, const TextureScale& scale) {
   if (grey.empty() || grey.type() != CV_8UC1) {
     throw std::invalid_argument("texture mask: image must be 8-bit grey (CV_8UC1)");
   }
-  if (params.structure_window_px < 3 || params.structure_window_px % 2 == 0) {
-    throw std::invalid_argument("texture mask: structure window must be odd and >= 3, got " +
-                                std::to_string(params.structure_window_px));
+  if (scale.level < 0 || scale.level > 8 || scale.patch_px < 2) {
+    throw std::invalid_argument("texture mask: scale level must be in [0, 8] and patch >= 2 px, got level " +
+                                std::to_string(scale.level) + ", patch " + std::to_string(scale.patch_px));
   }
-  if (!(params.min_eigenvalue >= 0.0)) {
-    throw std::invalid_argument("texture mask: min eigenvalue must be >= 0, got " +
-                                std::to_string(params.min_eigenvalue));
+  if (!(params.noise_grey_levels >= 0.0) || !std::isfinite(params.noise_grey_levels)) {
+    throw std::invalid_argument("texture mask: noise must be finite and >= 0 grey levels, got " +
+                                std::to_string(params.noise_grey_levels));
   }
-  cv::Mat eig;
-  cv::cornerMinEigenVal(grey, eig, params.structure_window_px, 3, cv::BORDER_REFLECT101);
+  if (!(params.min_local_snr >= 0.0)) {
+    throw std::invalid_argument("texture mask: min local snr must be >= 0, got " +
+                                std::to_string(params.min_local_snr));
+  }
+  if (!(params.max_flow_sd_px > 0.0)) {
+    throw std::invalid_argument("texture mask: max flow sd must be > 0 px, got " +
+                                std::to_string(params.max_flow_sd_px));
+  }
+  // The level DIS matches at: the image shrunk by 2^level with pixel-area averaging
+  // (OpenCV's DIS: rows >> level, cols >> level, INTER_AREA), kept in float: the
+  // texture's signal; the level's own rounding is counted as noise below.
+  const int f = 1 << scale.level;
+  const cv::Size level_size(std::max(1, grey.cols / f), std::max(1, grey.rows / f));
+  cv::Mat level;
+  grey.convertTo(level, CV_32F);
+  if (scale.level > 0) cv::resize(level, level, level_size, 0.0, 0.0, cv::INTER_AREA);
+  cv::Mat gx, gy;
+  cv::Sobel(level, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REFLECT101);
+  cv::Sobel(level, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REFLECT101);
+  const cv::Size patch(scale.patch_px, scale.patch_px);
+  const auto patch_sum = [&](const cv::Mat& a) {
+    cv::Mat s;
+    cv::boxFilter(a, s, CV_32F, patch, cv::Point(-1, -1), false, cv::BORDER_REFLECT101);
+    return s;
+  };
+  cv::Mat sxx = patch_sum(gx.mul(gx)), sxy = patch_sum(gx.mul(gy)), syy = patch_sum(gy.mul(gy));
+  if (scale.zero_mean) {
+    // Mean-normalised matching sees the gradient minus its patch mean.
+    const cv::Mat sx = patch_sum(gx), sy = patch_sum(gy);
+    const float inv_n = 1.0f / float(scale.patch_px * scale.patch_px);
+    sxx -= sx.mul(sx) * inv_n;
+    sxy -= sx.mul(sy) * inv_n;
+    syy -= sy.mul(sy) * inv_n;
+  }
+  const double noise_level = params.noise_grey_levels / f;
+  const double sigma_level = std::sqrt(noise_level * noise_level + 1.0 / 12.0);
+  // Flatness: gx^2 + gy^2 over the 3 x 3 neighbourhood. Noise of variance s^2 gives
+  // each of gx, gy (Sobel / 8: squared weights sum to 12 / 64) a variance of
+  // 0.1875 s^2, so 9 x 2 x 0.1875 s^2 on average over the neighbourhood.
+  cv::Mat local;
+  if (params.min_local_snr > 0.0) {
+    cv::boxFilter(gx.mul(gx) + gy.mul(gy), local, CV_32F, cv::Size(3, 3), cv::Point(-1, -1), false,
+                  cv::BORDER_REFLECT101);
+  }
+  const double min_local = params.min_local_snr * 3.375 * sigma_level * sigma_level;
+  cv::Mat sd_level(level.size(), CV_32FC1);
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int r = 0; r < level.rows; ++r) {
+    const float* xx = sxx.ptr<float>(r);
+    const float* xy = sxy.ptr<float>(r);
+    const float* yy = syy.ptr<float>(r);
+    const float* loc = local.empty() ? nullptr : local.ptr<float>(r);
+    float* out = sd_level.ptr<float>(r);
+    for (int c = 0; c < level.cols; ++c) {
+      if (loc && !(double(loc[c]) >= min_local)) {
+        out[c] = inf;
+        continue;
+      }
+      double info;
+      if (params.aperture == TextureAperture::kHorizontal) {
+        // Information on the horizontal displacement with the vertical one unknown
+        // (the Schur complement); a tiny floor on Syy keeps a purely horizontal
+        // gradient (vertical stripes) at its full Sxx.
+        info = double(xx[c]) - double(xy[c]) * double(xy[c]) / (double(yy[c]) + 1e-6);
+      } else {
+        const double half_tr = 0.5 * (double(xx[c]) + double(yy[c]));
+        const double half_diff = 0.5 * (double(xx[c]) - double(yy[c]));
+        info = half_tr - std::sqrt(half_diff * half_diff + double(xy[c]) * double(xy[c]));
+      }
+      out[c] = info > 0.0 ? float(f * sigma_level / std::sqrt(info)) : inf;
+    }
+  }
+  if (scale.level == 0) return sd_level;
+  // Back to full resolution: each level pixel stands for the 2^level x 2^level
+  // pixels it averaged; pixels beyond the last whole block take the nearest one.
+  cv::Mat sd(grey.size(), CV_32FC1);
+  for (int r = 0; r < grey.rows; ++r) {
+    const float* src = sd_level.ptr<float>(std::min(r / f, level.rows - 1));
+    float* out = sd.ptr<float>(r);
+    for (int c = 0; c < grey.cols; ++c) out[c] = src[std::min(c / f, level.cols - 1)];
+  }
+  return sd;
+}
+
+cv::Mat TextureMask(const cv::Mat& grey, const ValidityParams& params, const TextureScale& scale) {
+  const cv::Mat sd = PredictedFlowSd(grey, params, scale);
   cv::Mat mask;
-  cv::compare(eig, params.min_eigenvalue, mask, cv::CMP_GE);
+  cv::compare(sd, params.max_flow_sd_px, mask, cv::CMP_LE);
   return mask;
 }
 

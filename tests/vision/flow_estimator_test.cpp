@@ -18,6 +18,8 @@
 namespace wallflow::vision {
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 const std::string kDir = std::string(WALLFLOW_SOURCE_DIR) + "/data/middlebury/RubberWhale/";
 
 struct Pair {
@@ -99,6 +101,57 @@ TEST(FlowEstimator, SameInputSameBits) {
     const cv::Mat fb = b->Estimate(p.grey0, p.grey1).flow_px_per_frame;
     EXPECT_EQ(cv::norm(fa, fb, cv::NORM_INF), 0.0) << "threads=" << threads;
   }
+}
+
+// The overrides reach OpenCV's DIS and the scale the texture test uses; the other
+// methods match at full resolution; out-of-range overrides are refused.
+TEST(DisOverrides, AppliedAndReportedAsTheTextureScale) {
+  const TextureScale preset = MakeFlowEstimator("dis-fast")->texture_scale();
+  EXPECT_EQ(preset.level, 2);  // OpenCV's PRESET_FAST
+  EXPECT_EQ(preset.patch_px, 8);
+  EXPECT_TRUE(preset.zero_mean);
+  const TextureScale changed =
+      MakeFlowEstimator("dis-fast", {}, DisOverrides{1, 12, 6, 2, 0})->texture_scale();
+  EXPECT_EQ(changed.level, 1);
+  EXPECT_EQ(changed.patch_px, 12);
+  EXPECT_FALSE(changed.zero_mean);
+  const TextureScale other = MakeFlowEstimator("farneback", {}, DisOverrides{1, 12, 6, 2, 0})->texture_scale();
+  EXPECT_EQ(other.level, 0);
+  EXPECT_FALSE(other.zero_mean);
+  EXPECT_THROW(MakeFlowEstimator("dis-fast", {}, DisOverrides{9, -1, -1, -1, -1}), std::invalid_argument);
+  EXPECT_THROW(MakeFlowEstimator("dis-fast", {}, DisOverrides{-1, 8, 9, -1, -1}), std::invalid_argument);
+  EXPECT_THROW(MakeFlowEstimator("dis-fast", {}, DisOverrides{-1, -1, -1, -1, 2}), std::invalid_argument);
+}
+
+// A brightness ramp (0.6 grey levels per pixel) under a weak texture (amplitude 2,
+// period 40 px), shifted by exactly 1.3 px (both frames drawn from the closed form).
+// Mean-normalised patches discard the ramp, i.e. most of what the patch knows about a
+// horizontal shift, and DIS at half resolution then underestimates it (measured: mean
+// 0.84 px, RMS error 0.47 px); matching raw intensities recovers it (1.31 px, 0.03 px).
+TEST(DisOverrides, RawIntensitiesTrackAShiftedBrightnessRamp) {
+  constexpr double kShift = 1.3;
+  const auto draw = [](double d) {
+    cv::Mat m(48, 256, CV_8UC1);
+    for (int r = 0; r < m.rows; ++r) {
+      for (int c = 0; c < m.cols; ++c) {
+        const double x = c - d;
+        m.at<std::uint8_t>(r, c) = cv::saturate_cast<std::uint8_t>(
+            40.0 + 0.6 * x + 2.0 * std::sin(2 * kPi * x / 40.0) * std::cos(2 * kPi * r / 52.0));
+      }
+    }
+    return m;
+  };
+  const cv::Mat g0 = draw(0.0), g1 = draw(kShift);
+  const auto rms_error = [&](int mean_normalization) {
+    auto est = MakeFlowEstimator("dis-fast", {}, DisOverrides{1, -1, -1, 2, mean_normalization});
+    const cv::Mat u = est->Estimate(g0, g1).flow_px_per_frame(cv::Rect(24, 8, 208, 32));
+    double sq = 0;
+    for (int r = 0; r < u.rows; ++r)
+      for (int c = 0; c < u.cols; ++c) sq += std::pow(u.at<cv::Vec2f>(r, c)[0] - kShift, 2);
+    return std::sqrt(sq / double(u.total()));
+  };
+  EXPECT_LT(rms_error(0), 0.06);
+  EXPECT_GT(rms_error(1), 0.2);
 }
 
 // Published limits of OpenCV's own accuracy tests on this pair (RMS endpoint

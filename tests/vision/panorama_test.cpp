@@ -127,6 +127,37 @@ TEST(CameraFlow, StaticTexturedSceneGivesValidZeros) {
   }
 }
 
+// A row band: flow is estimated on rows [12, 36) only and recovers the roll there
+// (content rolled 3 columns right), across the seam too; every other row is invalid
+// with zero flow. Bands outside the image or thinner than the estimator's minimum
+// are refused.
+TEST(CameraFlow, RowBandEstimatesOnlyItsRows) {
+  const CameraModel cam = CameraModel::Parse("cylinder:360x48:60");
+  const cv::Mat g0 = SeamlessTexture(360, 48, 5);
+  const cv::Mat g1 = Roll(g0, 3);
+  CameraFlowParams p;
+  p.row_begin = 12;
+  p.row_end = 36;
+  CameraFlow flow(cam, MakeFlowEstimator("dis-fast", {}, DisOverrides{1, -1, -1, 2, 0}), p);
+  EXPECT_EQ(flow.rows(), std::make_pair(12, 36));
+  const PixelFlow f = flow.Estimate(g0, g1);
+  ASSERT_EQ(f.flow_px_per_frame.size(), cv::Size(360, 48));
+  EXPECT_EQ(cv::countNonZero(f.valid.rowRange(0, 12)), 0);
+  EXPECT_EQ(cv::countNonZero(f.valid.rowRange(36, 48)), 0);
+  EXPECT_EQ(cv::norm(f.flow_px_per_frame.rowRange(0, 12), cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::countNonZero(f.valid.rowRange(12, 36)), 0.95 * 24 * 360);
+  for (int r = 16; r < 32; ++r) {
+    for (int c = 0; c < 360; ++c) {
+      ASSERT_NEAR(f.flow_px_per_frame.at<cv::Vec2f>(r, c)[0], 3.0, 0.25) << r << "," << c;
+    }
+  }
+  p.row_end = 49;
+  EXPECT_THROW(CameraFlow(cam, MakeFlowEstimator("dis-fast"), p), std::invalid_argument);
+  p.row_begin = 20;
+  p.row_end = 30;
+  EXPECT_THROW(CameraFlow(cam, MakeFlowEstimator("dis-fast"), p), std::invalid_argument);
+}
+
 // A 180-degree equidistant fisheye in a square image: the image circle fills
 // pi/4 of the pixels (to within the pixels cut by the rim, ~ 4 / side).
 TEST(ImageCircleMask, CoversTheImageCircle) {
