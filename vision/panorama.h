@@ -5,6 +5,7 @@
 /// marked invalid.
 
 #include <memory>
+#include <optional>
 #include <utility>
 
 #include <opencv2/core.hpp>
@@ -47,6 +48,8 @@ struct CameraFlowParams {
   int row_begin = 0;
   int row_end = -1;
   ValidityParams validity;
+  /// The scale the texture is judged at; unset: the estimator's texture_scale().
+  std::optional<TextureScale> texture_scale;
 };
 
 /// One flow estimator applied to one camera's images: pads across the seam of

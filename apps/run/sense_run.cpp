@@ -74,7 +74,10 @@ SenseResult SenseFrames(const SenseConfig& c) {
   }
   control::WallController2D controller(control::PresetParams(ResolvePreset(c), c.law));
   const vision::CircleResampler resampler(rig, p.circle);
-  vision::CameraFlow camera_flow(rig.model, std::move(estimator), p.camera_flow);
+  vision::CameraFlowParams flow_params = p.camera_flow;
+  // Image files come from a camera whose noise is unknown: the validity default's.
+  flow_params.validity.noise_grey_levels = vision::ValidityParams{}.noise_grey_levels;
+  vision::CameraFlow camera_flow(rig.model, std::move(estimator), flow_params);
   SenseResult r;
   r.world_name = "";
   RenderedSense& s = r.rendered.emplace();

@@ -1,6 +1,9 @@
 #include "apps/sim/rendered_sensor.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <utility>
 #include <stdexcept>
 #include <string>
 
@@ -11,6 +14,27 @@ namespace {
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
+
+/// The first and last image rows any in-view tap of the circle reads with a
+/// nonzero weight ({0, height - 1} if none).
+std::pair<int, int> RowsRead(const vision::CircleResampler& r, int width, int height) {
+  int first = height, last = -1;
+  const std::size_t n = r.params().bearings, k = r.samples_per_bearing();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < k; ++j) {
+      const vision::BilinearTaps& t = r.taps(i, j);
+      if (!t.in_view) continue;
+      for (int q = 0; q < 4; ++q) {
+        if (!(t.weight[q] > 0.0f)) continue;
+        const int row = t.index[q] / width;
+        first = std::min(first, row);
+        last = std::max(last, row);
+      }
+    }
+  }
+  if (last < 0) return {0, height - 1};
+  return {first, last};
+}
 }  // namespace
 
 RenderedSensor2D::RenderedSensor2D(const render::Scene& scene, const RenderedSensorParams& params)
@@ -20,10 +44,25 @@ RenderedSensor2D::RenderedSensor2D(const render::Scene& scene, const RenderedSen
     throw std::invalid_argument("rendered sensor: R_BC is not a rotation");
   }
   renderer_ = std::make_unique<render::Renderer>(scene, rig_, params_.render);
-  camera_flow_ = std::make_unique<vision::CameraFlow>(
-      rig_.model, vision::MakeFlowEstimator(params_.flow_method, {params_.flow_threads}),
-      params_.camera_flow);
   resampler_ = std::make_unique<vision::CircleResampler>(rig_, params_.circle);
+  vision::CameraFlowParams flow_params = params_.camera_flow;
+  const double n0 = flow_params.validity.noise_grey_levels, n1 = params_.image_noise_grey_levels;
+  flow_params.validity.noise_grey_levels = std::sqrt(n0 * n0 + n1 * n1);
+  auto estimator = vision::MakeFlowEstimator(params_.flow_method, {params_.flow_threads}, params_.dis);
+  if (params_.flow_row_margin_px >= 0) {
+    const auto [first, last] = RowsRead(*resampler_, rig_.model.width(), rig_.model.height());
+    const int h = rig_.model.height(), min_rows = estimator->min_side_px();
+    int begin = std::max(0, first - params_.flow_row_margin_px);
+    int end = std::min(h, last + 1 + params_.flow_row_margin_px);
+    // At least the estimator's minimum, grown symmetrically where the image allows.
+    while (end - begin < min_rows && (begin > 0 || end < h)) {
+      if (begin > 0) --begin;
+      if (end - begin < min_rows && end < h) ++end;
+    }
+    flow_params.row_begin = begin;
+    flow_params.row_end = end;
+  }
+  camera_flow_ = std::make_unique<vision::CameraFlow>(rig_.model, std::move(estimator), flow_params);
   image_noise_ = std::make_unique<vision::ImageNoise>(params_.image_noise_grey_levels, params_.seed);
   // A distinct stream for the gyro, derived from the same seed.
   gyro_ = std::make_unique<vision::GyroModel>(params_.gyro_noise_rad_per_s,

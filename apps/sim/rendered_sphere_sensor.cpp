@@ -27,8 +27,18 @@ RenderedSensorParams CameraParams(const RenderedSphereSensorParams& p) {
   c.gyro_noise_rad_per_s = p.gyro_noise_rad_per_s;
   c.gyro_bias_rad_per_s = p.gyro_bias_rad_per_s;
   c.seed = p.seed;
-  // The 2D sensor's circle output is not used here: the cheapest valid circle.
+  // The 2D sensor's circle output is not used here: the cheapest valid circle; the
+  // sphere reads the whole image and both flow components, with the presets as they
+  // are. Its texture is judged at full resolution over 5 x 5 pixels, both components,
+  // to a predicted sd of 0.0453 px without sensor noise: the structure tensor's smaller
+  // eigenvalue >= 1e-4 in cv::cornerMinEigenVal's units (the former test; judging it
+  // at DIS's scale is not done for the sphere sensor, docs/vision-accuracy.md).
   c.circle = vision::CircleResamplerParams{4, 0.0, 1, 1, 0.75, 0.5};
+  c.flow_row_margin_px = -1;
+  c.dis = {};
+  c.camera_flow = {};
+  c.camera_flow.validity = {0.0, 0.0453, 0.0, vision::TextureAperture::kBoth, 0.0};
+  c.camera_flow.texture_scale = vision::TextureScale{0, 5, false};
   return c;
 }
 

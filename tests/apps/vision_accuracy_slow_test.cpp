@@ -85,6 +85,10 @@ TEST_P(VisionAccuracy, Table) {
     RenderedSensorParams p;
     p.camera = c.camera;
     p.flow_method = method;
+    // A comparison of OpenCV's methods as they come, on the whole image (the EPE
+    // columns are over every pixel): the presets, no row band.
+    p.dis = {};
+    p.flow_row_margin_px = -1;
     p.circle.band_half_height_rad = c.band_half_height_deg * kPi / 180.0;
     p.circle.band_rows = c.band_rows;
     if (c.look_left) p.R_BC = LookLeft();
