@@ -247,4 +247,60 @@ Eigen::Vector3d GyroLog::MeanRate(double t0_s, double t1_s) const {
   return IntegratedRotation(t0_s, t1_s) / (t1_s - t0_s);
 }
 
+OrientationLog::OrientationLog(std::vector<double> t_s, std::vector<Eigen::Quaterniond> q_WV, std::string source)
+    : t_s_(std::move(t_s)), q_(std::move(q_WV)), source_(std::move(source)) {
+  if (t_s_.size() != q_.size()) {
+    throw std::invalid_argument(source_ + ": " + std::to_string(t_s_.size()) + " times but " +
+                                std::to_string(q_.size()) + " orientations");
+  }
+  if (t_s_.size() < 2) throw std::invalid_argument(source_ + ": needs at least two orientation samples");
+  for (std::size_t i = 0; i < t_s_.size(); ++i) {
+    if (!std::isfinite(t_s_[i]) || !q_[i].coeffs().allFinite() || !(q_[i].norm() > 0)) {
+      throw std::invalid_argument(source_ + ": orientation sample " + std::to_string(i) +
+                                  " is not finite (or is a zero quaternion)");
+    }
+    if (i > 0 && !(t_s_[i] > t_s_[i - 1])) {
+      throw std::invalid_argument(source_ + ": orientation sample " + std::to_string(i) +
+                                  " is not after the previous one (times must increase strictly)");
+    }
+    q_[i].normalize();
+  }
+}
+
+Eigen::Quaterniond OrientationLog::At(double t_s) const {
+  if (!(t_s >= t_s_.front() && t_s <= t_s_.back())) {
+    std::ostringstream m;
+    m << "orientation time " << t_s << " s is outside the track: " << Span(source_, t_s_);
+    throw std::out_of_range(m.str());
+  }
+  const auto it = std::upper_bound(t_s_.begin(), t_s_.end(), t_s);
+  const std::size_t i = std::min(static_cast<std::size_t>(it - t_s_.begin()) - 1, t_s_.size() - 2);
+  const double s = (t_s - t_s_[i]) / (t_s_[i + 1] - t_s_[i]);
+  Eigen::Quaterniond d = q_[i].conjugate() * q_[i + 1];  // R_V(i)V(i+1).
+  if (d.w() < 0) d.coeffs() = -d.coeffs();              // The shorter way round.
+  const Eigen::AngleAxisd aa(d);
+  return q_[i] * Eigen::Quaterniond(Eigen::AngleAxisd(s * aa.angle(), aa.axis()));
+}
+
+Eigen::Vector3d OrientationLog::RelativeRotation(double t0_s, double t1_s) const {
+  if (!(t1_s >= t0_s)) {
+    std::ostringstream m;
+    m << source_ << ": orientation interval " << t0_s << " .. " << t1_s << " s is reversed";
+    throw std::invalid_argument(m.str());
+  }
+  Eigen::Quaterniond d = At(t0_s).conjugate() * At(t1_s);
+  if (d.w() < 0) d.coeffs() = -d.coeffs();
+  const Eigen::AngleAxisd aa(d);
+  return aa.angle() * aa.axis();
+}
+
+Eigen::Vector3d OrientationLog::MeanRate(double t0_s, double t1_s) const {
+  if (!(t1_s > t0_s)) {
+    std::ostringstream m;
+    m << source_ << ": mean rate needs t1 > t0, got " << t0_s << " .. " << t1_s << " s";
+    throw std::invalid_argument(m.str());
+  }
+  return RelativeRotation(t0_s, t1_s) / (t1_s - t0_s);
+}
+
 }  // namespace wallflow::vision

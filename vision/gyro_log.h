@@ -3,13 +3,16 @@
 /// A recorded gyro log: timed three-axis rates read from a CSV file, the
 /// mapping of its stored axes into the camera frame C (FLU, vision/camera_model.h),
 /// linear interpolation, and the rotation integrated over a frame interval,
-/// which is what derotation of one video frame pair needs.
+/// which is what derotation of one video frame pair needs. Also a timed
+/// orientation track (OrientationLog), e.g. a stabilised camera's per-frame
+/// image orientation, and the rotation it shows over a frame interval.
 ///
 /// Time: the log's own clock, seconds. A video at video time t_video was
 /// recorded at log time t_log = t_video + offset_s (apps/run/video_run.h
 /// estimates offset_s).
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
 
@@ -98,6 +101,45 @@ class GyroLog {
   std::size_t Segment(double t_s) const;  ///< i with t_s in [t_i, t_{i+1}].
   std::vector<double> t_s_;
   std::vector<Eigen::Vector3d> rate_;
+  std::string source_;
+};
+
+/// Timed orientations R_WV(t_j) of a frame V (rotations from V to a fixed
+/// frame W; unit quaternions), strictly increasing times. Between two samples
+/// V turns at the constant body rate that takes one to the next (spherical
+/// linear interpolation): R_WV(t) = R_WV(t_j) exp(s log(R_WV(t_j)^T R_WV(t_j+1))),
+/// s = (t - t_j) / (t_j+1 - t_j), the shorter way round. Value type.
+class OrientationLog {
+ public:
+  /// Throws std::invalid_argument naming source on mismatched sizes, fewer
+  /// than two samples, a non-finite or zero quaternion, or times not strictly
+  /// increasing. The quaternions are normalised.
+  OrientationLog(std::vector<double> t_s, std::vector<Eigen::Quaterniond> q_WV, std::string source);
+
+  std::size_t size() const { return t_s_.size(); }
+  double t_begin_s() const { return t_s_.front(); }
+  double t_end_s() const { return t_s_.back(); }
+  const std::vector<double>& t_s() const { return t_s_; }
+  const std::vector<Eigen::Quaterniond>& q_WV() const { return q_; }
+  const std::string& source() const { return source_; }
+  bool Covers(double t0_s, double t1_s) const { return t0_s >= t_s_.front() && t1_s <= t_s_.back(); }
+
+  /// R_WV at t_s (interpolated as above). Throws std::out_of_range naming the
+  /// source, t_s and the span if t_s is outside it.
+  Eigen::Quaterniond At(double t_s) const;
+
+  /// Rotation vector of R_V0V1 = R_WV(t0)^T R_WV(t1): the rotation of V from t0
+  /// to t1, in V. Throws like At, std::invalid_argument if t1 < t0.
+  Eigen::Vector3d RelativeRotation(double t0_s, double t1_s) const;
+
+  /// RelativeRotation(t0_s, t1_s) / (t1_s - t0_s) (t1 > t0): the constant body
+  /// rate of V that turns it exactly as the track says over the interval (what
+  /// CircleResampler::Resample takes with dt = t1 - t0), as GyroLog::MeanRate.
+  Eigen::Vector3d MeanRate(double t0_s, double t1_s) const;
+
+ private:
+  std::vector<double> t_s_;
+  std::vector<Eigen::Quaterniond> q_;
   std::string source_;
 };
 

@@ -1,5 +1,6 @@
 // `wallflow video`: recorded video + camera model + gyro CSV -> commands.csv,
 // overlay.mp4, summary.json (apps/run/video_run.h does the work).
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -15,9 +16,9 @@ namespace wallflow::apps {
 namespace {
 
 struct VideoArgs {
-  std::string config, video, camera = "auto", gyro = "auto", gyro_axes, derotation = "auto", time_offset = "auto",
-                                           offset_search = "1", flow = "dis-fast", bearings = "80",
-                                           side = "auto", mu_ref, max_frames = "0", out;
+  std::string config, video, camera = "auto", gyro = "auto", gyro_axes, derotation = "auto", level = "auto",
+                          time_offset = "auto", offset_search = "1", flow = "dis-fast", bearings = "80",
+                          side = "auto", mu_ref, max_frames = "0", out;
   bool no_overlay = false, no_progress = false, strict = false;
 };
 
@@ -29,12 +30,21 @@ void Run(const VideoArgs& a) {
   c.gyro_axes = a.gyro_axes;
   if (a.derotation == "gyro") {
     c.derotation = loop::Derotation::kGyro;
+  } else if (a.derotation == "stabilised") {
+    c.derotation = loop::Derotation::kStabilised;
   } else if (a.derotation == "vision") {
     c.derotation = loop::Derotation::kVision;
   } else if (a.derotation == "auto") {
     c.derotation = loop::Derotation::kAuto;
   } else {
-    throw std::invalid_argument("--derotation: expected gyro, vision or auto (got '" + a.derotation + "')");
+    throw std::invalid_argument("--derotation: expected gyro, stabilised, vision or auto (got '" + a.derotation + "')");
+  }
+  if (a.level == "auto") {
+    c.level_from_gravity = true;
+  } else if (a.level == "camera") {
+    c.level_from_gravity = false;
+  } else {
+    throw std::invalid_argument("--level: expected auto or camera (got '" + a.level + "')");
   }
   if (a.time_offset != "auto") {
     c.time_offset_s = loop::ParseFinite(a.time_offset, "--time-offset");
@@ -73,12 +83,17 @@ void Run(const VideoArgs& a) {
   const loop::VideoResult r = loop::RunVideo(c, out);
   out.Commit();
   for (const std::string& w : r.warnings) std::fprintf(stderr, "wallflow: warning: %s\n", w.c_str());
+  const std::string used =
+      r.image_orientation ? " (" + r.image_orientation->source + ": explains " +
+                                std::to_string(static_cast<int>(std::lround(100 * r.image_orientation->explained_fraction))) +
+                                " % of the flow)"
+                          : "";
   std::printf(
-      "%s: %zu frame pairs, time offset %.4f s (%s, gyro explains %.1f %% of the flow), rotation %.3f -> "
-      "%.3f rad/s RMS after derotation (x%.2f), %.1f pairs/s\n",
+      "%s: %zu frame pairs, time offset %.4f s (%s, gyro explains %.1f %% of the flow), derotation %s%s, "
+      "rotation %.3f -> %.3f rad/s RMS after derotation (x%.2f), %.1f pairs/s\n",
       out_dir.string().c_str(), r.steps.size(), r.offset.offset_s, r.offset.estimated ? "estimated" : "given",
-      100 * r.offset.explained_fraction, r.rms_rotation_before_rad_per_s, r.rms_rotation_after_rad_per_s,
-      r.rotation_reduction_factor, r.frames_per_s);
+      100 * r.offset.explained_fraction, r.derotation.c_str(), used.c_str(), r.rms_rotation_before_rad_per_s,
+      r.rms_rotation_after_rad_per_s, r.rotation_reduction_factor, r.frames_per_s);
   if (a.strict && !r.warnings.empty()) {
     throw std::runtime_error(out_dir.string() + ": " + std::to_string(r.warnings.size()) +
                              " warning(s) and --strict (the first: " + r.warnings.front() + ")");
@@ -111,8 +126,15 @@ void AddVideoCommand(CLI::App& app) {
                   "Camera axis (FLU: x forward, y left, z up) of each gyro column, signed, or auto\n"
                   "(search); default: from the telemetry's ORIN/STNM, GoPro HERO5 for a CSV");
   sub->add_option("--derotation", a->derotation,
-                  "gyro, vision (the rotation fitted to each pair's flow) or auto (vision when\n"
-                  "the footage is stabilised)")
+                  "gyro; stabilised (the rotation the image underwent, from the stabiliser's\n"
+                  "per-frame orientations CORI, IORI in the telemetry); vision (the rotation fitted\n"
+                  "to each pair's flow); auto (stabilised when the telemetry has CORI and IORI,\n"
+                  "else vision when the footage is stabilised, else gyro)")
+      ->capture_default_str();
+  sub->add_option("--level", a->level,
+                  "auto: the circle of bearings in the world's horizontal plane, the body levelled by\n"
+                  "the telemetry's gravity in the image (GRAV, IORI) where it records one; camera:\n"
+                  "in the camera's (the body is the camera)")
       ->capture_default_str();
   sub->add_option("--time-offset", a->time_offset,
                   "Gyro log time minus video time (s), or auto (estimated from the clip)")

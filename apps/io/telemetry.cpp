@@ -320,6 +320,88 @@ vision::GyroLog GyroLogOf(const Telemetry& t) {
   return vision::GyroLog(std::move(time), std::move(rate), t.source + " (GYRO)");
 }
 
+namespace {
+
+/// A CORI/IORI sample as a quaternion with its vector part in F's components.
+Eigen::Quaterniond QuaternionAt(const TelemetryStream& s, std::size_t i) {
+  return Eigen::Quaterniond(s.value(i, 0), s.value(i, 1), s.value(i, 2), s.value(i, 3));
+}
+
+/// The same rotation with its axis relabelled from F (x right, y down, z forward) into C (FLU).
+Eigen::Quaterniond FToC(const Eigen::Quaterniond& q_F) {
+  return Eigen::Quaterniond(q_F.w(), q_F.z(), -q_F.x(), -q_F.y());
+}
+
+const TelemetryStream* QuaternionStream(const Telemetry& t, const std::string& key) {
+  const TelemetryStream* s = t.Find(key);
+  if (s && s->elements != 4) {
+    throw std::runtime_error(
+        fmt::format("{}: {} has {} values per sample, expected a quaternion (4)", t.source, key, s->elements));
+  }
+  return s && s->size() >= 2 ? s : nullptr;
+}
+
+}  // namespace
+
+std::optional<vision::OrientationLog> CameraOrientationOf(const Telemetry& t) {
+  const TelemetryStream* c = QuaternionStream(t, "CORI");
+  if (!c) return std::nullopt;
+  std::vector<Eigen::Quaterniond> q;
+  for (std::size_t i = 0; i < c->size(); ++i) q.push_back(FToC(QuaternionAt(*c, i).conjugate()));
+  return vision::OrientationLog(c->t_s, std::move(q), t.source + " (CORI)");
+}
+
+std::optional<vision::OrientationLog> ImageOrientationOf(const Telemetry& t) {
+  const TelemetryStream* c = QuaternionStream(t, "CORI");
+  const TelemetryStream* i = QuaternionStream(t, "IORI");
+  if (!c || !i) return std::nullopt;
+  if (c->t_s != i->t_s) {
+    throw std::runtime_error(fmt::format("{}: CORI ({} samples) and IORI ({} samples) are not sampled together",
+                                         t.source, c->size(), i->size()));
+  }
+  std::vector<Eigen::Quaterniond> q;
+  for (std::size_t k = 0; k < c->size(); ++k) {
+    q.push_back(FToC((QuaternionAt(*i, k) * QuaternionAt(*c, k)).conjugate()));
+  }
+  return vision::OrientationLog(c->t_s, std::move(q), t.source + " (CORI, IORI)");
+}
+
+std::optional<ImageGravity> ImageGravityOf(const Telemetry& t) {
+  const TelemetryStream* g = t.Find("GRAV");
+  if (!g || g->size() == 0) return std::nullopt;
+  if (g->elements != 3) {
+    throw std::runtime_error(fmt::format("{}: GRAV has {} values per sample, expected 3", t.source, g->elements));
+  }
+  const TelemetryStream* i = QuaternionStream(t, "IORI");
+  if (i && i->t_s != g->t_s) {
+    throw std::runtime_error(fmt::format("{}: GRAV ({} samples) and IORI ({} samples) are not sampled together",
+                                         t.source, g->size(), i->size()));
+  }
+  ImageGravity r;
+  std::vector<Eigen::Vector3d>& down = r.frames_down_C;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < g->size(); ++k) {
+    Eigen::Vector3d d_F(g->value(k, 0), g->value(k, 1), g->value(k, 2));
+    if (!d_F.allFinite() || !(d_F.norm() > 0)) continue;
+    d_F.normalize();
+    if (i) d_F = QuaternionAt(*i, k).normalized() * d_F;  // R_VF g_F.
+    down.emplace_back(d_F.z(), -d_F.x(), -d_F.y());      // F -> C.
+    r.t_s.push_back(g->t_s[k]);
+    sum += down.back();
+  }
+  if (down.empty() || !(sum.norm() > 0)) return std::nullopt;
+  r.down_C = sum.normalized();
+  double sq = 0;
+  for (const Eigen::Vector3d& d : down) {
+    const double a = std::atan2(d.cross(r.down_C).norm(), d.dot(r.down_C));
+    sq += a * a;
+  }
+  r.spread_rad = std::sqrt(sq / static_cast<double>(down.size()));
+  r.samples = down.size();
+  r.source = t.source + (i ? " (GRAV, IORI)" : " (GRAV)");
+  return r;
+}
+
 std::string StreamCsv(const TelemetryStream& s, const std::string& header) {
   std::string out = header + "\n";
   for (std::size_t i = 0; i < s.size(); ++i) {

@@ -93,6 +93,46 @@ std::optional<std::string> CameraAxesOf(const TelemetryStream& s);
 /// units are not rad/s, or it has fewer than two samples.
 vision::GyroLog GyroLogOf(const Telemetry& t);
 
+/// The stabiliser's orientation streams of GoPro HERO8+/MAX clips, as read
+/// (docs/video.md has the measurements that fix the convention): CORI (camera
+/// orientation) and IORI (image orientation relative to the camera) are unit
+/// quaternions w,x,y,z, one per video frame, whose x, y, z are along the
+/// camera axes x right, y down, z forward (OpenCV's camera frame F: x_F = -y_C,
+/// y_F = -z_C, z_F = x_C), CORI_k = R_FW (world to camera at frame k) and
+/// IORI_k = R_VF (camera to the image's virtual camera V). So the camera's
+/// orientation is R_WF = CORI^-1 and the image's R_WV = (IORI CORI)^-1; the
+/// rotation the image underwent from frame a to b is R_VaVb = (IORI_a CORI_a)
+/// (IORI_b CORI_b)^-1. The logs below carry them relabelled into C axes
+/// (q^C = (w, M v) with M the F-to-C axis map), so their MeanRate is in C.
+/// Times are the streams' (telemetry time, as GYRO's).
+
+/// R_WC of the camera body from CORI; nullopt without a CORI stream. Throws
+/// std::runtime_error naming the file if CORI is not 4 values per sample.
+std::optional<vision::OrientationLog> CameraOrientationOf(const Telemetry& t);
+
+/// R_WV of the image from CORI and IORI; nullopt unless both are present.
+/// Throws std::runtime_error naming the file if either is not 4 values per
+/// sample or their sample times differ.
+std::optional<vision::OrientationLog> ImageOrientationOf(const Telemetry& t);
+
+/// The direction of gravity in the image: GRAV (a unit vector per frame in the
+/// camera frame F, pointing down; R_WF GRAV is constant over a clip, docs/video.md)
+/// turned into the image's frame V by IORI where present (g_V = R_VF g_F), else
+/// left in F; relabelled into C axes.
+struct ImageGravity {
+  Eigen::Vector3d down_C = -Eigen::Vector3d::UnitZ();  ///< Mean over the frames, unit.
+  double spread_rad = 0.0;  ///< RMS angle of the frames' directions from the mean.
+  std::size_t samples = 0;
+  std::string source;       ///< "FILE (GRAV, IORI)" or "FILE (GRAV)".
+  std::vector<double> t_s;                 ///< Per frame: the stream's times,
+  std::vector<Eigen::Vector3d> frames_down_C;  ///< and the unit directions.
+};
+
+/// nullopt without a GRAV stream (or if its mean is not a direction). Throws
+/// std::runtime_error naming the file if GRAV is not 3 values per sample, or IORI's
+/// samples are not GRAV's.
+std::optional<ImageGravity> ImageGravityOf(const Telemetry& t);
+
 /// CSV of a stream: header then one row per sample, t_s with 6 decimals and
 /// each value with 6 decimals (the layout of the gpmf-parser reference CSVs).
 std::string StreamCsv(const TelemetryStream& s, const std::string& header);

@@ -53,6 +53,9 @@ struct VideoInputs {
   std::string axes_source;
   std::string camera, camera_source;
   double offset_center_s = 0.0;
+  /// The image's orientation from the telemetry (CORI, IORI), when read and present.
+  std::optional<vision::OrientationLog> image_orientation;
+  double orientation_offset_s = 0.0;  ///< Its time minus video time.
   /// Video time window whose pairs are processed.
   double window_lo_s = -std::numeric_limits<double>::infinity();
   double window_hi_s = std::numeric_limits<double>::infinity();
@@ -84,13 +87,25 @@ void CheckOptions(const VideoConfig& config) {
 /// The gyro log, its axis map and the telemetry, from the options.
 VideoInputs ResolveGyro(const VideoConfig& config) {
   VideoInputs in;
-  if (config.gyro == "auto" || config.camera == "auto") {
+  if (config.gyro == "auto" || config.camera == "auto" || config.derotation == Derotation::kStabilised) {
     try {
       in.telemetry = io::ReadTelemetry(config.video);
     } catch (const io::NoTelemetryError&) {
       if (config.gyro == "auto") throw;
-      throw std::invalid_argument("--camera auto: '" + config.video +
-                                  "' has no GoPro telemetry to pick a camera by; pass --camera SPEC");
+      if (config.camera == "auto") {
+        throw std::invalid_argument("--camera auto: '" + config.video +
+                                    "' has no GoPro telemetry to pick a camera by; pass --camera SPEC");
+      }
+      throw std::invalid_argument("--derotation stabilised: '" + config.video +
+                                  "' has no GoPro telemetry (CORI, IORI); use --derotation gyro or vision");
+    }
+  }
+  if (in.telemetry && (config.derotation == Derotation::kStabilised || config.derotation == Derotation::kAuto)) {
+    in.image_orientation = io::ImageOrientationOf(*in.telemetry);
+    in.orientation_offset_s = 0.0 - in.telemetry->presentation_start_s;
+    if (!in.image_orientation && config.derotation == Derotation::kStabilised) {
+      throw std::invalid_argument("--derotation stabilised: the telemetry of '" + config.video +
+                                  "' has no CORI and IORI orientation streams; use --derotation gyro or vision");
     }
   }
   const io::TelemetryStream* g = nullptr;
@@ -314,11 +329,68 @@ double FlowToGyroScale(const vision::OffsetProblem& p, const vision::GyroLog& gy
   return den > 0 ? num / den : std::numeric_limits<double>::quiet_NaN();
 }
 
+/// 1 - sum_k J_k(w_k) / sum_k J_k(0) over the pairs with a fit that rate(k, &w) gives a rate for.
+template <typename RateOf>
+double Explained(const vision::OffsetProblem& p, RateOf rate) {
+  double unexplained = 0, total = 0;
+  for (std::size_t k = 0; k < p.fits.size(); ++k) {
+    Eigen::Vector3d w;
+    if (!p.fits[k].ok || !rate(k, &w)) continue;
+    unexplained += p.fits[k].J(w);
+    total += p.fits[k].c;
+  }
+  return total > 0 ? 1.0 - unexplained / total : std::numeric_limits<double>::quiet_NaN();
+}
+
+/// What the image orientation track explains of the flow, at its offset and around it.
+VideoResult::ImageOrientation DescribeOrientation(const vision::OrientationLog& o, double offset_s,
+                                                  const vision::OffsetProblem& p, double frame_interval_s) {
+  VideoResult::ImageOrientation d;
+  d.source = o.source();
+  d.samples = o.size();
+  d.offset_s = offset_s;
+  auto at = [&](double off) {
+    return Explained(p, [&](std::size_t k, Eigen::Vector3d* w) {
+      if (!o.Covers(p.t0_s[k] + off, p.t1_s[k] + off)) return false;
+      *w = o.MeanRate(p.t0_s[k] + off, p.t1_s[k] + off);
+      return true;
+    });
+  };
+  d.explained_fraction = at(offset_s);
+  d.best_offset_s = offset_s;
+  d.best_explained_fraction = d.explained_fraction;
+  const int steps = static_cast<int>(std::ceil(frame_interval_s / 1e-3));
+  for (int i = -steps; i <= steps; ++i) {
+    const double off = offset_s + 1e-3 * i;
+    const double e = at(off);
+    if (e > d.best_explained_fraction) {
+      d.best_explained_fraction = e;
+      d.best_offset_s = off;
+    }
+  }
+  double num = 0, den = 0;
+  for (std::size_t k = 0; k < p.fits.size(); ++k) {
+    const double a = p.t0_s[k] + offset_s, b = p.t1_s[k] + offset_s;
+    if (!o.Covers(a, b)) {
+      ++d.pairs_not_covered;
+      continue;
+    }
+    if (!p.fits[k].ok) continue;
+    const Eigen::Vector3d w = o.MeanRate(a, b);
+    num += p.fits[k].b.dot(w);
+    den += w.dot(p.fits[k].H * w);
+  }
+  d.flow_to_orientation_scale = den > 0 ? num / den : std::numeric_limits<double>::quiet_NaN();
+  return d;
+}
+
 /// Pass 2: derotate, resample, control; the overlay.
 void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const vision::CircleResampler& resampler,
                  const vision::GyroLog& gyro, const FlowPass& pass, const std::vector<int>& taps,
-                 const std::vector<cv::Point>& arrows, bool vision_derotation, const OutputDir& out,
+                 const std::vector<cv::Point>& arrows, Derotation derotation,
+                 const vision::OrientationLog* orientation, double orientation_offset_s, const OutputDir& out,
                  VideoResult* result, RotationStats* stats) {
+  const bool vision_derotation = derotation == Derotation::kVision;
   control::WallController2D controller(control::PresetParams(config.preset, config.follower));
   const int W = rig.model.width(), H = rig.model.height();
   vision::PixelFlow sparse;
@@ -346,7 +418,11 @@ void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const 
     s.t_s = rec.t1_s;
     s.dt_s = rec.t1_s - rec.t0_s;
     const Eigen::Vector3d gyro_C = gyro.MeanRate(rec.t0_s + offset, rec.t1_s + offset);
-    const Eigen::Vector3d w_C = vision_derotation && fit.ok ? fit.w_fit_C : gyro_C;
+    Eigen::Vector3d w_C = vision_derotation && fit.ok ? fit.w_fit_C : gyro_C;
+    if (orientation) {
+      const double a = rec.t0_s + orientation_offset_s, b = rec.t1_s + orientation_offset_s;
+      if (orientation->Covers(a, b)) w_C = orientation->MeanRate(a, b);
+    }
     s.gyro_w_WB_B = rig.R_BC * gyro_C;
     const control::CircleFlow circle = resampler.Resample(sparse, s.dt_s, rig.R_BC * w_C);
     // The speed is not known from a clip; the estimator's dead reckoning of mu = v / d is
@@ -354,6 +430,11 @@ void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const 
     constexpr double kNominalSpeed_m_per_s = 1.0;
     s.command = controller.Step(circle, (rig.R_BC * w_C).z(), kNominalSpeed_m_per_s, s.dt_s).command;
     s.valid_fraction = circle.valid_fraction();
+    s.circle_rad_per_s.resize(circle.size());
+    for (std::size_t i = 0; i < circle.size(); ++i) {
+      s.circle_rad_per_s[i] = circle.valid[i] ? static_cast<float>(circle.flow_rad_per_s[i])
+                                              : std::numeric_limits<float>::quiet_NaN();
+    }
     s.fit_ok = fit.ok;
     s.flow_w_C = fit.w_fit_C;
     s.residual_w_C = fit.ok ? Eigen::Vector3d(fit.w_fit_C - w_C) : Eigen::Vector3d::Zero();
@@ -409,14 +490,28 @@ void Summarise(const RotationStats& st, bool vision_derotation, VideoResult* r) 
 /// The trust warnings of a finished run.
 void Warn(const VideoResult& r, std::vector<std::string>* w) {
   const vision::SyncConfidence& c = r.offset.confidence;
-  if (r.offset.estimated && !c.synchronisable) {
+  // With the stabiliser's orientations the gyro neither derotates nor feeds the
+  // controller: its sync and explained fraction are reported, not warned about.
+  const bool gyro_used = r.derotation != "stabilised";
+  if (const auto& o = r.image_orientation) {
+    if (!(o->explained_fraction >= kMinExplainedFraction)) {
+      w->push_back(fmt::format("the image orientation ({}) explains {:.1f} % of the flow's rotation (< {:.0f} %)",
+                               o->source, 100 * o->explained_fraction, 100 * kMinExplainedFraction));
+    }
+    if (o->pairs_not_covered > 0) {
+      w->push_back(fmt::format("the image orientation ({}) does not cover {} pair(s); those were derotated with "
+                               "the gyro",
+                               o->source, o->pairs_not_covered));
+    }
+  }
+  if (gyro_used && r.offset.estimated && !c.synchronisable) {
     w->push_back(fmt::format(
         "time offset not synchronisable (needs minimum depth >= {}, explained >= {}, flow rotation >= {} rad/s "
         "RMS; has {:.3f}, {:.3f}, {:.3f}, width {:.3f} s): the offset {:.4f} s is not to be trusted",
         vision::kMinSyncDepth, vision::kMinSyncExplained, vision::kMinSyncRotation_rad_per_s, c.depth,
         r.offset.explained_fraction, c.rotation_rms_rad_per_s, c.width_s, r.offset.offset_s));
   }
-  if (!(r.offset.explained_fraction >= kMinExplainedFraction)) {
+  if (gyro_used && !(r.offset.explained_fraction >= kMinExplainedFraction)) {
     w->push_back(fmt::format("the gyro explains {:.1f} % of the flow's rotation (< {:.0f} %)",
                              100 * r.offset.explained_fraction, 100 * kMinExplainedFraction));
   }
@@ -425,7 +520,7 @@ void Warn(const VideoResult& r, std::vector<std::string>* w) {
                              r.rms_rotation_before_rad_per_s, r.rms_rotation_after_rad_per_s,
                              r.rotation_reduction_factor));
   }
-  if (!r.stabilisation.empty()) {
+  if (gyro_used && !r.stabilisation.empty()) {
     w->push_back("stabilised footage detected (" + r.stabilisation + "); derotation: " + r.derotation);
   }
   const double with_flow = static_cast<double>(r.pairs_with_flow) / static_cast<double>(r.steps.size());
@@ -451,6 +546,20 @@ void WriteCommandsCsv(const VideoResult& result, const OutputDir& out) {
                        Num(s.residual_w_C.norm()), s.fit_ok ? 1 : 0);
   }
   WriteFileAtomic(out.Path("commands.csv"), csv);
+}
+
+/// circle.csv: per pair its time and the circle flow at each bearing (degrees in the header).
+void WriteCircleCsv(const VideoResult& result, std::size_t bearings, const OutputDir& out) {
+  const control::BearingGrid grid(bearings);
+  std::string csv = "t";
+  for (std::size_t i = 0; i < bearings; ++i) csv += fmt::format(",b{:.2f}", grid.alpha_rad(i) * 180 / M_PI);
+  csv += "\n";
+  for (const VideoStep& s : result.steps) {
+    csv += Num(s.t_s);
+    for (float f : s.circle_rad_per_s) csv += std::isfinite(f) ? fmt::format(",{:.6g}", f) : std::string(",");
+    csv += "\n";
+  }
+  WriteFileAtomic(out.Path("circle.csv"), csv);
 }
 
 void WriteTimeSeries(const VideoConfig& config, const vision::CameraRig& rig, const VideoResult& result,
@@ -507,6 +616,14 @@ void WriteSummary(const VideoConfig& config, const VideoInputs& in, const vision
   j["gyro"] = in.gyro_source;
   j["gyro_axes"] = r.gyro_axes;
   j["gyro_axes_source"] = in.axes_source;
+  j["body_frame"] = r.body_frame;
+  {
+    // The optical axis's angle below the horizontal, and the image's left edge's above it.
+    const Eigen::Vector3d x_B = r.R_BC * Eigen::Vector3d::UnitX(), y_B = r.R_BC * Eigen::Vector3d::UnitY();
+    j["camera_pitch_down_deg"] = -std::asin(std::clamp(x_B.z(), -1.0, 1.0)) * 180 / M_PI;
+    j["camera_roll_deg"] = std::asin(std::clamp(y_B.z(), -1.0, 1.0)) * 180 / M_PI;
+    j["gravity_spread_deg"] = r.gravity_spread_rad * 180 / M_PI;
+  }
   if (!candidates.empty()) {
     nlohmann::ordered_json cand;
     for (const auto& [spec, e] : candidates) cand[spec] = e;
@@ -527,6 +644,18 @@ void WriteSummary(const VideoConfig& config, const VideoInputs& in, const vision
   j["time_offset"] = OffsetJson(r.offset);
   j["stabilisation"] = r.stabilisation.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(r.stabilisation);
   j["derotation"] = r.derotation;
+  if (const auto& o = r.image_orientation) {
+    nlohmann::ordered_json oj;
+    oj["source"] = o->source;
+    oj["samples"] = o->samples;
+    oj["offset_s"] = o->offset_s;
+    oj["explained_fraction"] = NumberOrNull(o->explained_fraction);
+    oj["best_offset_within_one_frame_s"] = o->best_offset_s;
+    oj["best_explained_fraction"] = NumberOrNull(o->best_explained_fraction);
+    oj["flow_to_orientation_scale"] = NumberOrNull(o->flow_to_orientation_scale);
+    oj["pairs_not_covered"] = o->pairs_not_covered;
+    j["image_orientation"] = oj;
+  }
   j["rotation_fit_pairs"] = std::count_if(r.steps.begin(), r.steps.end(), [](const VideoStep& s) { return s.fit_ok; });
   j["rms_rotation_before_rad_per_s"] = r.rms_rotation_before_rad_per_s;
   j["rms_rotation_after_rad_per_s"] = r.rms_rotation_after_rad_per_s;
@@ -573,13 +702,40 @@ std::string PickCamera(const std::string& model, const std::string& firmware, bo
   return "kb:" + DataDir() + "/cameras/" + file;
 }
 
+Eigen::Matrix3d LevelFrame(const Eigen::Vector3d& down_C) {
+  if (!down_C.allFinite() || !(down_C.norm() > 0)) {
+    throw std::invalid_argument("LevelFrame: the gravity direction is not a direction");
+  }
+  const Eigen::Vector3d z = -down_C.normalized();
+  const Eigen::Vector3d x_h = Eigen::Vector3d::UnitX() - z.x() * z;
+  if (!(x_h.norm() > std::sin(M_PI / 180))) {
+    throw std::invalid_argument("LevelFrame: the optical axis is within 1 degree of the vertical");
+  }
+  const Eigen::Vector3d x = x_h.normalized();
+  Eigen::Matrix3d R_BC;
+  R_BC.row(0) = x.transpose();
+  R_BC.row(1) = z.cross(x).transpose();
+  R_BC.row(2) = z.transpose();
+  return R_BC;
+}
+
 VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   const auto t_start = std::chrono::steady_clock::now();
   CheckOptions(config);
   VideoInputs in = ResolveGyro(config);
   VideoReader reader(config.video);
   ResolveCamera(config, reader, &in);
-  const vision::CameraRig rig{vision::CameraModel::Parse(in.camera), config.R_BC};
+  Eigen::Matrix3d R_BC = config.R_BC;
+  std::string body_frame = "R_BC given";
+  double gravity_spread = 0.0;
+  if (config.level_from_gravity && in.telemetry) {
+    if (const auto g = io::ImageGravityOf(*in.telemetry)) {
+      R_BC = LevelFrame(g->down_C);
+      body_frame = "level by " + g->source;
+      gravity_spread = g->spread_rad;
+    }
+  }
+  const vision::CameraRig rig{vision::CameraModel::Parse(in.camera), R_BC};
   if (reader.width() != rig.model.width() || reader.height() != rig.model.height()) {
     throw std::invalid_argument(fmt::format("--camera '{}' is {}x{} but the video '{}' is {}x{}", in.camera,
                                             rig.model.width(), rig.model.height(), config.video, reader.width(),
@@ -587,6 +743,9 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   }
   VideoResult result;
   result.camera = in.camera;
+  result.R_BC = R_BC;
+  result.body_frame = body_frame;
+  result.gravity_spread_rad = gravity_spread;
   result.width = rig.model.width();
   result.height = rig.model.height();
   result.fps = reader.fps();
@@ -608,15 +767,30 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   result.flow_to_gyro_scale = FlowToGyroScale(pass.problem, gyro, result.offset.offset_s);
   result.gyro_rotation_rms_rad_per_s = GyroRotationRms(pass.problem, gyro, result.offset.offset_s);
   result.stabilisation = DetectStabilisation(in, result);
-  const bool vision_derotation = config.derotation == Derotation::kVision ||
-                                 (config.derotation == Derotation::kAuto && !result.stabilisation.empty());
-  result.derotation = vision_derotation ? "vision" : "gyro";
+  Derotation derotation = config.derotation;
+  if (derotation == Derotation::kAuto) {
+    derotation = in.image_orientation ? Derotation::kStabilised
+                 : !result.stabilisation.empty() ? Derotation::kVision
+                                                 : Derotation::kGyro;
+  }
+  const bool vision_derotation = derotation == Derotation::kVision;
+  result.derotation = derotation == Derotation::kVision       ? "vision"
+                      : derotation == Derotation::kStabilised ? "stabilised"
+                                                              : "gyro";
+  const vision::OrientationLog* orientation = nullptr;
+  if (derotation == Derotation::kStabilised) {
+    orientation = &*in.image_orientation;
+    result.image_orientation = DescribeOrientation(*orientation, in.orientation_offset_s, pass.problem,
+                                                   result.fps > 0 ? 1.0 / result.fps : 1.0 / 30);
+  }
 
   RotationStats stats;
-  ControlPass(config, rig, resampler, gyro, pass, taps, arrows, vision_derotation, out, &result, &stats);
+  ControlPass(config, rig, resampler, gyro, pass, taps, arrows, derotation, orientation, in.orientation_offset_s,
+              out, &result, &stats);
   Summarise(stats, vision_derotation, &result);
   Warn(result, &result.warnings);
   WriteCommandsCsv(result, out);
+  WriteCircleCsv(result, config.circle.bearings, out);
   WriteTimeSeries(config, rig, result, out);
   result.wall_time_s = SecondsSince(t_start);
   result.frames_per_s = static_cast<double>(pass.records.size()) / result.wall_time_s;

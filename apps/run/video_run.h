@@ -38,9 +38,15 @@ inline constexpr const char* kGoProHero5GyroAxes = "z,x,y";
 
 /// How the flow is derotated.
 enum class Derotation {
-  kGyro,    ///< With the gyro's rate at the offset.
-  kVision,  ///< With the rotation fitted to the pair's own flow (RotationFit), the gyro where no fit.
-  kAuto,    ///< kVision when stabilisation is detected (VideoResult::stabilisation), else kGyro.
+  kGyro,        ///< With the gyro's rate at the offset.
+  /// With the rotation the image underwent, from the stabiliser's per-frame
+  /// orientations in the telemetry (io::ImageOrientationOf: CORI and IORI).
+  kStabilised,
+  kVision,      ///< With the rotation fitted to the pair's own flow (RotationFit), the gyro where no fit.
+  /// kStabilised when the telemetry read for --gyro auto or --camera auto has
+  /// CORI and IORI; else kVision when stabilisation is detected
+  /// (VideoResult::stabilisation); else kGyro.
+  kAuto,
 };
 
 /// Trust thresholds: below these summary.json flags the run and stderr warns.
@@ -56,6 +62,11 @@ struct VideoConfig {
   /// video's size and the stabilisation the file reports (PickCamera).
   std::string camera = "auto";
   Eigen::Matrix3d R_BC = Eigen::Matrix3d::Identity();
+  /// true: when the telemetry read for the other auto options records gravity
+  /// (io::ImageGravityOf), the body is the level frame of the image (LevelFrame
+  /// of its mean gravity) and R_BC above is not used: the circle of bearings then
+  /// lies in the world's horizontal plane, as the paper's does.
+  bool level_from_gravity = true;
   /// Gyro CSV (vision::GyroLog::ReadCsv), or "auto": the GYRO stream of the
   /// video's own GPMF track (apps/io/telemetry.h).
   std::string gyro = "auto";
@@ -93,6 +104,12 @@ struct VideoConfig {
 std::string PickCamera(const std::string& model, const std::string& firmware, bool stabilised, int width,
                        int height, std::string* why);
 
+/// R_BC of the level body whose x axis is the camera's optical axis x_C
+/// projected on the horizontal plane, z_B up = -down_C (unit, the direction of
+/// gravity in C). Throws std::invalid_argument if down_C is not a direction or
+/// the optical axis is within 1 degree of the vertical.
+Eigen::Matrix3d LevelFrame(const Eigen::Vector3d& down_C);
+
 /// What one frame pair gave.
 struct VideoStep {
   double t_s = 0, dt_s = 0;          ///< Time of the second frame; interval.
@@ -101,8 +118,11 @@ struct VideoStep {
   Eigen::Vector3d gyro_w_WB_B = Eigen::Vector3d::Zero();  ///< Mean gyro rate used (rad/s, B).
   Eigen::Vector3d flow_w_C = Eigen::Vector3d::Zero();     ///< Rotation the raw flow shows (rad/s, C).
   bool fit_ok = false;
-  /// Rotation left after derotation, flow_w_C - gyro rate in C (rad/s).
+  /// Rotation left after derotation, flow_w_C - the derotation's rate in C (rad/s).
   Eigen::Vector3d residual_w_C = Eigen::Vector3d::Zero();
+  /// The derotated circle flow the controller stepped on (rad/s per bearing, NaN
+  /// where not measured), written to circle.csv.
+  std::vector<float> circle_rad_per_s;
 };
 
 /// A pair "turns" when the gyro's mean rate exceeds this (rad/s).
@@ -113,7 +133,25 @@ struct VideoResult {
   vision::OffsetFit offset;
   std::string camera;       ///< The camera spec used.
   std::string gyro_axes;    ///< The axis map used.
-  std::string derotation;   ///< "gyro" or "vision".
+  Eigen::Matrix3d R_BC = Eigen::Matrix3d::Identity();  ///< The body frame used.
+  std::string body_frame;   ///< Where R_BC came from ("--" or the gravity's source).
+  double gravity_spread_rad = 0.0;  ///< With a level body: ImageGravity::spread_rad.
+  std::string derotation;   ///< "gyro", "stabilised" or "vision".
+  /// With derotation "stabilised": the image orientation track used, its time
+  /// offset (track time minus video time: minus the telemetry track's
+  /// presentation start), the fraction of the flow's rotation it explains
+  /// there (1 - sum J_k(w) / sum J_k(0), as OffsetFit::explained_fraction),
+  /// the offset within +-1 frame interval where it explains most (a check of
+  /// the timing, not used), and the pairs it did not cover (derotated with
+  /// the gyro).
+  struct ImageOrientation {
+    std::string source;
+    std::size_t samples = 0;
+    double offset_s = 0.0, explained_fraction = 0.0, best_offset_s = 0.0, best_explained_fraction = 0.0;
+    double flow_to_orientation_scale = 0.0;  ///< As flow_to_gyro_scale, for the orientation's rotation.
+    std::size_t pairs_not_covered = 0;
+  };
+  std::optional<ImageOrientation> image_orientation;
   /// Why stabilisation was detected ("telemetry EISE", "flow"), empty if not.
   std::string stabilisation;
   /// Video time span processed (the gyro log may cover less than the clip).

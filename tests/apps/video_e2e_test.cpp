@@ -18,6 +18,7 @@ namespace wallflow::testing {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 const std::string kSrc = WALLFLOW_SOURCE_DIR;
 const std::string kVideo = kSrc + "/data/gopro/karma.mp4";
@@ -40,6 +41,9 @@ TEST_F(VideoCli, ShortRunWritesCommandsSummaryAndOverlay) {
   EXPECT_EQ(CountLines(csv), 6u);  // Header + 5 pairs.
   EXPECT_THAT(csv, HasSubstr("t,dt,q,yaw_rate,mu,theta_r"));
   EXPECT_THAT(Slurp(out + "/summary.json"), HasSubstr("\"offset_s\": 0.01"));
+  const std::string circle = Slurp(out + "/circle.csv");
+  EXPECT_EQ(CountLines(circle), 6u);
+  EXPECT_THAT(circle, HasSubstr("t,b2.25,b6.75,"));  // 80 bearings, 4.5 degrees apart.
   loop::VideoReader overlay(out + "/overlay.mp4");
   int frames = 0;
   while (overlay.Next()) ++frames;
@@ -80,6 +84,10 @@ TEST_F(VideoCli, BadOptions) {
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--time-offset soon"), {"--time-offset"});
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--bearings 10"), {"--bearings"});
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--flow nosuch"), {"nosuch"});
+  ExpectFailure(Args(kVideo, kCamera, kGyro, "--level sideways"), {"--level"});
+  ExpectFailure(Args(kVideo, kCamera, kGyro, "--derotation spin"), {"--derotation"});
+  // karma's HERO5 records no orientations: asked for, they are an error naming the option.
+  ExpectFailure(Args(kVideo, kCamera, kGyro, "--derotation stabilised"), {"--derotation stabilised", "CORI"});
 }
 
 
@@ -94,11 +102,18 @@ TEST_F(VideoCli, EmbeddedTelemetryCameraAndAxesByDefault) {
   EXPECT_THAT(j["gyro"].get<std::string>(), HasSubstr("embedded GPMF GYRO"));
   EXPECT_EQ(j["gyro_axes"], "y,-z,-x");  // ORIN "XzY".
   EXPECT_THAT(j["stabilisation"].get<std::string>(), HasSubstr("EISE"));
-  EXPECT_EQ(j["derotation"], "vision");
-  // The stabilisation is a trust warning: on stderr, and --strict fails on it.
-  EXPECT_THAT(r.err, HasSubstr("warning: stabilised footage detected"));
+  // The file records the stabiliser's orientations: the image's own rotation derotates,
+  // and the body is levelled by the image's gravity.
+  EXPECT_EQ(j["derotation"], "stabilised");
+  EXPECT_THAT(j["image_orientation"]["source"].get<std::string>(), HasSubstr("(CORI, IORI)"));
+  EXPECT_EQ(j["image_orientation"]["samples"], 316);
+  EXPECT_THAT(j["body_frame"].get<std::string>(), HasSubstr("(GRAV, IORI)"));
+  EXPECT_THAT(r.err, Not(HasSubstr("warning: stabilised footage detected")));
+  // Derotated by the flow instead, the stabilisation is a trust warning: on stderr, and
+  // --strict fails on it.
   const auto strict = Run("video --video '" + kSrc + "/data/gopro/max-heromode.mp4' --time-offset 0 "
-                          "--max-frames 4 --no-overlay --strict --out '" + Out("strict") + "'");
+                          "--derotation vision --max-frames 4 --no-overlay --strict --out '" + Out("strict") + "'");
+  EXPECT_THAT(strict.err, HasSubstr("warning: stabilised footage detected"));
   EXPECT_NE(strict.exit_code, 0);
   EXPECT_THAT(strict.err, HasSubstr("--strict"));
 }
