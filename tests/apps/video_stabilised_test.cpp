@@ -182,8 +182,8 @@ TEST(StabilisedTelemetry, MaxClipImageHasNoRollUnderHorizonLevelling) {
   ASSERT_TRUE(g);
   EXPECT_EQ(g->samples, 316u);
   // Each frame's roll (the image's left edge raised) is within a degree of zero (measured
-  // within 0.3 degrees): with IORI left out or inverted the camera's own roll shows (up to
-  // 5 degrees on this walk).
+  // 0.33 degrees at most): GRAV alone (the camera's own roll) reaches 12 degrees on this
+  // walk, GRAV turned by IORI inverted 25.
   double worst = 0;
   for (const Eigen::Vector3d& d : g->frames_down_C) worst = std::max(worst, std::abs(std::atan2(d.y(), -d.z())));
   EXPECT_LT(worst * 180 / M_PI, 1.0);
