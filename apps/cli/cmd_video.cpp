@@ -2,6 +2,7 @@
 // overlay.mp4, summary.json (apps/run/video_run.h does the work).
 #include <cmath>
 #include <cstdio>
+#include <malloc.h>
 #include <memory>
 #include <string>
 
@@ -23,6 +24,11 @@ struct VideoArgs {
 };
 
 void Run(const VideoArgs& a) {
+  // Every frame allocates image-sized buffers on the decoding and flow threads; glibc
+  // would return them to the kernel and fault them in again each time (a third of
+  // the run in system time, docs/video.md "Speed"). Keep them in the process.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   loop::VideoConfig c;
   c.video = a.video;
   c.camera = a.camera;

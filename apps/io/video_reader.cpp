@@ -1,7 +1,13 @@
 #include "apps/io/video_reader.h"
 
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <exception>
 #include <filesystem>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include <fmt/format.h>
 #include <opencv2/videoio.hpp>
@@ -37,6 +43,7 @@ struct VideoReader::Impl {
   std::int64_t start_pts = AV_NOPTS_VALUE;
   bool flushing = false;
   bool finished = false;
+  bool with_bgr = true;
 
   ~Impl() {
     sws_freeContext(to_bgr);
@@ -54,17 +61,23 @@ struct VideoReader::Impl {
   VideoFrame Convert() {
     const int w = frame->width, h = frame->height;
     const auto fmt_in = static_cast<AVPixelFormat>(frame->format);
-    to_bgr = sws_getCachedContext(to_bgr, w, h, fmt_in, w, h, AV_PIX_FMT_BGR24, SWS_BILINEAR, nullptr,
-                                  nullptr, nullptr);
+    if (with_bgr) {
+      to_bgr = sws_getCachedContext(to_bgr, w, h, fmt_in, w, h, AV_PIX_FMT_BGR24, SWS_BILINEAR, nullptr,
+                                    nullptr, nullptr);
+    }
     to_grey = sws_getCachedContext(to_grey, w, h, fmt_in, w, h, AV_PIX_FMT_GRAY8, SWS_BILINEAR,
                                    nullptr, nullptr, nullptr);
-    if (!to_bgr || !to_grey) Fail(fmt::format("cannot convert pixel format {} to BGR/grey", frame->format));
+    if ((with_bgr && !to_bgr) || !to_grey) {
+      Fail(fmt::format("cannot convert pixel format {} to BGR/grey", frame->format));
+    }
     VideoFrame out;
-    out.bgr.create(h, w, CV_8UC3);
     out.grey.create(h, w, CV_8UC1);
-    std::uint8_t* dst_bgr[1] = {out.bgr.data};
-    int dst_bgr_stride[1] = {static_cast<int>(out.bgr.step[0])};
-    sws_scale(to_bgr, frame->data, frame->linesize, 0, h, dst_bgr, dst_bgr_stride);
+    if (with_bgr) {
+      out.bgr.create(h, w, CV_8UC3);
+      std::uint8_t* dst_bgr[1] = {out.bgr.data};
+      int dst_bgr_stride[1] = {static_cast<int>(out.bgr.step[0])};
+      sws_scale(to_bgr, frame->data, frame->linesize, 0, h, dst_bgr, dst_bgr_stride);
+    }
     std::uint8_t* dst_grey[1] = {out.grey.data};
     int dst_grey_stride[1] = {static_cast<int>(out.grey.step[0])};
     sws_scale(to_grey, frame->data, frame->linesize, 0, h, dst_grey, dst_grey_stride);
@@ -84,9 +97,10 @@ struct VideoReader::Impl {
   }
 };
 
-VideoReader::VideoReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
+VideoReader::VideoReader(const std::string& path, bool with_bgr) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.path = path;
+  m.with_bgr = with_bgr;
   if (!std::filesystem::is_regular_file(path)) m.Fail("no such video file");
   av_log_set_level(AV_LOG_QUIET);  // Errors are reported as exceptions, in one line.
   int rc = avformat_open_input(&m.format, path.c_str(), nullptr, nullptr);
@@ -209,5 +223,72 @@ void VideoWriterFile::Write(const cv::Mat& frame) {
 }
 
 void VideoWriterFile::Close() { impl_->writer.release(); }
+
+struct PrefetchedVideoReader::Impl {
+  explicit Impl(VideoReader r) : reader(std::move(r)) {}
+  VideoReader reader;
+  std::size_t capacity = 1;
+  std::mutex mu;
+  std::condition_variable ready, room;
+  std::deque<VideoFrame> frames;
+  bool ended = false, stop = false;
+  std::exception_ptr failure;
+  std::thread thread;
+
+  void Run() {
+    for (;;) {
+      std::optional<VideoFrame> f;
+      try {
+        f = reader.Next();
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        failure = std::current_exception();
+        ended = true;
+        ready.notify_all();
+        return;
+      }
+      std::unique_lock<std::mutex> lock(mu);
+      if (!f) {
+        ended = true;
+        ready.notify_all();
+        return;
+      }
+      room.wait(lock, [&] { return frames.size() < capacity || stop; });
+      if (stop) return;
+      frames.push_back(std::move(*f));
+      ready.notify_one();
+    }
+  }
+};
+
+PrefetchedVideoReader::PrefetchedVideoReader(const std::string& path, bool with_bgr, std::size_t capacity)
+    : impl_(std::make_unique<Impl>(VideoReader(path, with_bgr))) {
+  impl_->capacity = std::max<std::size_t>(1, capacity);
+  impl_->thread = std::thread([this] { impl_->Run(); });
+}
+
+PrefetchedVideoReader::~PrefetchedVideoReader() {
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    impl_->stop = true;
+  }
+  impl_->room.notify_all();
+  impl_->thread.join();
+}
+
+std::optional<VideoFrame> PrefetchedVideoReader::Next() {
+  Impl& m = *impl_;
+  std::unique_lock<std::mutex> lock(m.mu);
+  m.ready.wait(lock, [&] { return !m.frames.empty() || m.ended; });
+  if (m.frames.empty()) {
+    if (m.failure) std::rethrow_exception(m.failure);
+    return std::nullopt;
+  }
+  VideoFrame f = std::move(m.frames.front());
+  m.frames.pop_front();
+  lock.unlock();
+  m.room.notify_one();
+  return f;
+}
 
 }  // namespace wallflow::loop

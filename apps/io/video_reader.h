@@ -31,7 +31,8 @@ class VideoReader {
  public:
   /// Throws std::runtime_error naming the file if it is missing, is not a
   /// container FFmpeg reads, has no video stream, or its codec cannot be opened.
-  explicit VideoReader(const std::string& path);
+  /// with_bgr false: frames carry the grey image only (bgr empty).
+  explicit VideoReader(const std::string& path, bool with_bgr = true);
   ~VideoReader();
   VideoReader(VideoReader&&) noexcept;
   VideoReader& operator=(VideoReader&&) = delete;
@@ -50,6 +51,25 @@ class VideoReader {
 
   /// The next frame, or nullopt at the end of the stream. Throws
   /// std::runtime_error naming the file and the frame on a decoding error.
+  std::optional<VideoFrame> Next();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A VideoReader decoding ahead on its own thread, at most `capacity` frames
+/// ahead of the caller: the same frames in the same order, while the caller
+/// works on the previous ones. A decoding error is thrown by the Next that
+/// would have returned the frame. Not copyable or movable.
+class PrefetchedVideoReader {
+ public:
+  /// Opens the file here (its errors are thrown here), then starts decoding.
+  PrefetchedVideoReader(const std::string& path, bool with_bgr, std::size_t capacity);
+  ~PrefetchedVideoReader();
+  PrefetchedVideoReader(const PrefetchedVideoReader&) = delete;
+  PrefetchedVideoReader& operator=(const PrefetchedVideoReader&) = delete;
+
   std::optional<VideoFrame> Next();
 
  private:

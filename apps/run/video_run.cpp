@@ -3,6 +3,12 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
@@ -41,6 +47,18 @@ struct PairRecord {
   std::vector<std::uint8_t> tap_valid;
   std::vector<cv::Vec2f> arrow_flow;
   std::vector<std::uint8_t> arrow_valid;
+};
+
+/// Sets OpenCV's thread count for the run and restores it after.
+class CvThreadsGuard {
+ public:
+  explicit CvThreadsGuard(int n) : previous_(cv::getNumThreads()) { cv::setNumThreads(n); }
+  ~CvThreadsGuard() { cv::setNumThreads(previous_); }
+  CvThreadsGuard(const CvThreadsGuard&) = delete;
+  CvThreadsGuard& operator=(const CvThreadsGuard&) = delete;
+
+ private:
+  int previous_;
 };
 
 /// What the options resolve to before any flow is computed.
@@ -218,43 +236,120 @@ struct FlowPass {
   std::vector<PairRecord> records;
 };
 
+/// Pass 1 in parallel: this thread decodes (and checks the frame times), `flows.size()`
+/// workers each estimate whole pairs with their own CameraFlow. Each pair's result
+/// depends only on its two frames, and the results are kept in pair order, so the
+/// output is the same for any number of workers.
 FlowPass ComputeFlow(const VideoConfig& config, const VideoInputs& in, const vision::CameraModel& model,
-                     vision::CameraFlow& camera_flow, VideoReader& reader, const std::vector<int>& taps,
+                     std::vector<vision::CameraFlow>& flows, VideoReader& reader, const std::vector<int>& taps,
                      const std::vector<cv::Point>& arrows, VideoResult* result) {
-  FlowPass pass;
-  const std::int64_t hint = config.max_frames > 0 ? config.max_frames : reader.frame_count_hint();
-  ProgressBar bar("video: flow", config.progress && ProgressBar::StderrIsTerminal());
-  std::optional<VideoFrame> prev = reader.Next();
-  if (!prev) throw std::runtime_error(config.video + ": the video has no frames");
-  result->frames = 1;
-  while (config.max_frames <= 0 || result->frames < config.max_frames) {
-    std::optional<VideoFrame> cur = reader.Next();
-    if (!cur) break;
-    ++result->frames;
-    if (!(cur->t_s > prev->t_s)) {
-      throw std::runtime_error(fmt::format("{}: frame {} at {:.6g} s is not after frame {} at {:.6g} s",
-                                           config.video, cur->index, cur->t_s, prev->index, prev->t_s));
+  struct Done {
+    vision::RotationFit fit;
+    PairRecord rec;
+  };
+  struct Job {
+    std::shared_ptr<const VideoFrame> a, b;
+    Done* out = nullptr;
+  };
+  std::mutex mu;
+  std::condition_variable job_ready, slot_free;
+  std::deque<Job> jobs;
+  std::deque<Done> done;  // push_back keeps references to earlier elements valid.
+  bool closed = false;
+  std::exception_ptr failure;
+  std::vector<double> flow_seconds(flows.size(), 0.0);
+  const std::size_t capacity = 2 * flows.size();
+
+  auto work = [&](std::size_t w) {
+    for (;;) {
+      Job job;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        job_ready.wait(lock, [&] { return !jobs.empty() || closed; });
+        if (jobs.empty()) return;
+        job = std::move(jobs.front());
+        jobs.pop_front();
+      }
+      slot_free.notify_one();
+      try {
+        const auto tf = std::chrono::steady_clock::now();
+        const vision::PixelFlow flow = flows[w].Estimate(job.a->grey, job.b->grey);
+        flow_seconds[w] += SecondsSince(tf);
+        const double dt = job.b->t_s - job.a->t_s;
+        job.out->fit = vision::FitRotation(model, flow, dt, config.rotation_grid_px);
+        job.out->rec = Record(flow, taps, arrows);
+        job.out->rec.t0_s = job.a->t_s;
+        job.out->rec.t1_s = job.b->t_s;
+        job.out->rec.frame = job.b->index;
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!failure) failure = std::current_exception();
+        closed = true;
+        jobs.clear();
+        job_ready.notify_all();
+        slot_free.notify_all();
+        return;
+      }
     }
-    if (prev->t_s >= in.window_lo_s && cur->t_s <= in.window_hi_s) {
-      const auto tf = std::chrono::steady_clock::now();
-      const vision::PixelFlow flow = camera_flow.Estimate(prev->grey, cur->grey);
-      result->flow_time_s += SecondsSince(tf);
-      pass.problem.t0_s.push_back(prev->t_s);
-      pass.problem.t1_s.push_back(cur->t_s);
-      pass.problem.fits.push_back(vision::FitRotation(model, flow, cur->t_s - prev->t_s, config.rotation_grid_px));
-      PairRecord rec = Record(flow, taps, arrows);
-      rec.t0_s = prev->t_s;
-      rec.t1_s = cur->t_s;
-      rec.frame = cur->index;
-      pass.records.push_back(std::move(rec));
+  };
+  std::vector<std::thread> workers;
+  for (std::size_t w = 0; w < flows.size(); ++w) workers.emplace_back(work, w);
+  auto finish = [&] {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      closed = true;
     }
-    prev = std::move(cur);
-    if (hint > 1) {
-      bar.Update(std::min(1.0, static_cast<double>(result->frames) / static_cast<double>(hint)),
-                 fmt::format("frame {} of {}", result->frames, hint));
+    job_ready.notify_all();
+    for (std::thread& t : workers) t.join();
+  };
+
+  try {
+    const std::int64_t hint = config.max_frames > 0 ? config.max_frames : reader.frame_count_hint();
+    ProgressBar bar("video: flow", config.progress && ProgressBar::StderrIsTerminal());
+    std::optional<VideoFrame> first = reader.Next();
+    if (!first) throw std::runtime_error(config.video + ": the video has no frames");
+    std::shared_ptr<const VideoFrame> prev = std::make_shared<const VideoFrame>(std::move(*first));
+    result->frames = 1;
+    while (config.max_frames <= 0 || result->frames < config.max_frames) {
+      std::optional<VideoFrame> next = reader.Next();
+      if (!next) break;
+      auto cur = std::make_shared<const VideoFrame>(std::move(*next));
+      ++result->frames;
+      if (!(cur->t_s > prev->t_s)) {
+        throw std::runtime_error(fmt::format("{}: frame {} at {:.6g} s is not after frame {} at {:.6g} s",
+                                             config.video, cur->index, cur->t_s, prev->index, prev->t_s));
+      }
+      if (prev->t_s >= in.window_lo_s && cur->t_s <= in.window_hi_s) {
+        std::unique_lock<std::mutex> lock(mu);
+        slot_free.wait(lock, [&] { return jobs.size() < capacity || closed; });
+        if (closed) break;  // A worker failed.
+        done.emplace_back();
+        jobs.push_back(Job{prev, cur, &done.back()});
+        lock.unlock();
+        job_ready.notify_one();
+      }
+      prev = std::move(cur);
+      if (hint > 1) {
+        bar.Update(std::min(1.0, static_cast<double>(result->frames) / static_cast<double>(hint)),
+                   fmt::format("frame {} of {}", result->frames, hint));
+      }
     }
+    bar.Finish();
+  } catch (...) {
+    finish();
+    throw;
   }
-  bar.Finish();
+  finish();
+  if (failure) std::rethrow_exception(failure);
+  for (double f : flow_seconds) result->flow_time_s += f;
+
+  FlowPass pass;
+  for (Done& d : done) {
+    pass.problem.t0_s.push_back(d.rec.t0_s);
+    pass.problem.t1_s.push_back(d.rec.t1_s);
+    pass.problem.fits.push_back(d.fit);
+    pass.records.push_back(std::move(d.rec));
+  }
   if (pass.records.empty()) {
     throw std::runtime_error(config.video + ": no frame pair to process (fewer than two frames in the span)");
   }
@@ -396,11 +491,11 @@ void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const 
   vision::PixelFlow sparse;
   sparse.flow_px_per_frame = cv::Mat(H, W, CV_32FC2, cv::Scalar(0, 0));
   sparse.valid = cv::Mat(H, W, CV_8UC1, cv::Scalar(0));
-  std::optional<VideoReader> again;
+  std::optional<PrefetchedVideoReader> again;  // Decodes ahead while this thread draws and encodes.
   std::unique_ptr<VideoOverlay> overlay;
   const std::filesystem::path overlay_tmp = out.Path("overlay.mp4.partial.mp4");
   if (config.overlay) {
-    again.emplace(config.video);
+    again.emplace(config.video, /*with_bgr=*/true, 8);
     overlay = std::make_unique<VideoOverlay>(overlay_tmp.string(), rig, result->fps > 0 ? result->fps : 30.0, W, H);
   }
   const double offset = result->offset.offset_s;
@@ -673,6 +768,10 @@ void WriteSummary(const VideoConfig& config, const VideoInputs& in, const vision
   j["warnings"] = r.warnings;
   j["wall_time_s"] = r.wall_time_s;
   j["flow_time_s"] = r.flow_time_s;
+  j["flow_workers"] = config.flow_threads > 1 ? 1 : std::max(1, config.flow_workers);
+  j["flow_pass_wall_s"] = r.flow_pass_wall_s;
+  j["offset_search_wall_s"] = r.offset_search_wall_s;
+  j["control_pass_wall_s"] = r.control_pass_wall_s;
   j["pairs_per_s"] = r.frames_per_s;
   j["overlay"] = config.overlay;
   WriteFileAtomic(out.Path("summary.json"), j.dump(2) + "\n");
@@ -723,7 +822,7 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   const auto t_start = std::chrono::steady_clock::now();
   CheckOptions(config);
   VideoInputs in = ResolveGyro(config);
-  VideoReader reader(config.video);
+  VideoReader reader(config.video, /*with_bgr=*/false);  // Pass 1 needs the grey images only.
   ResolveCamera(config, reader, &in);
   Eigen::Matrix3d R_BC = config.R_BC;
   std::string body_frame = "R_BC given";
@@ -752,10 +851,21 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   CheckCoverage(config, reader, in.raw_gyro->Mapped(in.axes), &in, &result.warnings);
   const vision::CircleResampler resampler(rig, config.circle);
   const std::vector<int> taps = TapPixels(resampler, config.circle.bearings);
-  vision::CameraFlow camera_flow(rig.model, vision::MakeFlowEstimator(config.flow_method, {config.flow_threads}),
-                                 config.camera_flow);
-  const std::vector<cv::Point> arrows = OverlayArrowGrid(rig.model, camera_flow.camera_mask());
-  const FlowPass pass = ComputeFlow(config, in, rig.model, camera_flow, reader, taps, arrows, &result);
+  // OpenCV's thread count is process-global and DIS's output depends on it: fixed for
+  // the whole run, so that concurrent estimators neither change it nor see it change.
+  const CvThreadsGuard cv_threads(config.flow_threads);
+  const std::size_t workers =
+      config.flow_threads > 1 ? 1 : static_cast<std::size_t>(std::max(1, config.flow_workers));
+  std::vector<vision::CameraFlow> flows;
+  for (std::size_t w = 0; w < workers; ++w) {
+    flows.emplace_back(rig.model, vision::MakeFlowEstimator(config.flow_method, {config.flow_threads}),
+                       config.camera_flow);
+  }
+  const std::vector<cv::Point> arrows = OverlayArrowGrid(rig.model, flows.front().camera_mask());
+  auto t_stage = std::chrono::steady_clock::now();
+  const FlowPass pass = ComputeFlow(config, in, rig.model, flows, reader, taps, arrows, &result);
+  result.flow_pass_wall_s = SecondsSince(t_stage);
+  t_stage = std::chrono::steady_clock::now();
   result.span_begin_s = pass.records.front().t0_s;
   result.span_end_s = pass.records.back().t1_s;
 
@@ -784,9 +894,12 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
                                                    result.fps > 0 ? 1.0 / result.fps : 1.0 / 30);
   }
 
+  result.offset_search_wall_s = SecondsSince(t_stage);
+  t_stage = std::chrono::steady_clock::now();
   RotationStats stats;
   ControlPass(config, rig, resampler, gyro, pass, taps, arrows, derotation, orientation, in.orientation_offset_s,
               out, &result, &stats);
+  result.control_pass_wall_s = SecondsSince(t_stage);
   Summarise(stats, vision_derotation, &result);
   Warn(result, &result.warnings);
   WriteCommandsCsv(result, out);

@@ -82,6 +82,10 @@ struct VideoConfig {
   double offset_search_s = 1.0;
   std::string flow_method = "dis-fast";
   int flow_threads = 1;
+  /// Frame pairs whose flow is estimated concurrently, one estimator each, while
+  /// this thread decodes (1 with flow_threads > 1: OpenCV's thread count is
+  /// process-global). The output does not depend on it.
+  int flow_workers = 2;
   vision::CameraFlowParams camera_flow;
   vision::CircleResamplerParams circle{80, 0.0, 1, 1, 0.75, 0.5};
   control::WallLaw2DParams follower;  ///< The law's parameters (side, distance, gains).
@@ -175,7 +179,11 @@ struct VideoResult {
   /// length too long by x % shows as s ~ 1 - x/100 (near the optical axis).
   double flow_to_gyro_scale = 0.0;
   double gyro_rotation_rms_rad_per_s = 0.0;  ///< RMS of the gyro's rate over pairs with a fit.
+  /// Wall time of the run and of its stages (pass 1: decoding and flow, overlapped;
+  /// the axis and offset search; pass 2: control and the overlay), and the flow's
+  /// time summed over the workers (s).
   double wall_time_s = 0.0, flow_time_s = 0.0;
+  double flow_pass_wall_s = 0.0, offset_search_wall_s = 0.0, control_pass_wall_s = 0.0;
   double frames_per_s = 0.0;  ///< Frame pairs processed per second of wall time.
 };
 
