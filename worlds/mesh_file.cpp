@@ -405,7 +405,7 @@ class Packer {
   void PutArray(const std::vector<T>& v) {
     static_assert(sizeof(T) == T::SizeAtCompileTime * sizeof(typename T::Scalar));
     Put<std::uint64_t>(v.size());
-    bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    if (!v.empty()) bytes_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   std::string Take() { return std::move(bytes_); }
 
@@ -433,7 +433,8 @@ class Unpacker {
     const auto n = Get<std::uint64_t>();
     if (n > bytes_.size() / sizeof(T)) Corrupt();
     std::vector<T> v(n);
-    std::memcpy(static_cast<void*>(v.data()), Take(n * sizeof(T)), n * sizeof(T));
+    const char* bytes = Take(n * sizeof(T));
+    if (n > 0) std::memcpy(static_cast<void*>(v.data()), bytes, n * sizeof(T));
     return v;
   }
   bool Done() const { return pos_ == bytes_.size(); }
@@ -506,7 +507,7 @@ void Unpack(const std::string& bytes, const std::string& who, std::vector<render
     if (pixels.size() != img.total() * img.elemSize()) {
       throw std::runtime_error(who + ": the importer's answer is truncated");
     }
-    std::memcpy(img.data, pixels.data(), pixels.size());
+    if (!pixels.empty()) std::memcpy(img.data, pixels.data(), pixels.size());
     images.push_back(std::make_shared<const cv::Mat>(std::move(img)));
   }
   const int material_base = static_cast<int>(materials.size());

@@ -50,7 +50,8 @@ struct RenderedSensorParams {
   /// rendered frame pair has no exposure change, and a brightness ramp then carries
   /// the displacement), two refinement iterations. docs/vision-accuracy.md, "The
   /// rendered 2D sensor's DIS".
-  vision::DisOverrides dis{1, -1, -1, 2, 0};
+  vision::DisOverrides dis{.finest_scale = 1, .variational_refinement_iter = 2,
+                           .mean_normalization = 0};
   /// Flow is estimated on the rows the circle reads plus this many above and below
   /// (DIS's context); < 0: on the whole image.
   int flow_row_margin_px = 14;
@@ -58,7 +59,7 @@ struct RenderedSensorParams {
   /// noise_grey_levels is the renderer's, 0 (only 8-bit rounding), to which the
   /// constructor adds image_noise_grey_levels.
   vision::CameraFlowParams camera_flow{
-      -1, 3, 0, -1, {0.0, 0.1, 4.0, vision::TextureAperture::kHorizontal, 0.0}, std::nullopt};
+      .validity = {.noise_grey_levels = 0.0, .aperture = vision::TextureAperture::kHorizontal}};
   vision::CircleResamplerParams circle{80, 0.0, 1, 1, 0.75, 0.5};
   double image_noise_grey_levels = 0.0;          ///< Sensor noise on each rendered frame (>= 0).
   double gyro_noise_rad_per_s = 0.0;             ///< Per axis, per reading (>= 0).
