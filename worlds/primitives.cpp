@@ -91,6 +91,16 @@ void AddWall(std::vector<render::Mesh>& meshes, const std::string& name, const E
   if (!textured.triangles.empty()) meshes.push_back(std::move(textured));
 }
 
+void AppendGridTriangles(int nx, int ny, render::Mesh& m) {
+  const auto id = [nx](int i, int j) { return j * (nx + 1) + i; };
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      m.triangles.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
+      m.triangles.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
+    }
+  }
+}
+
 render::Mesh MakeQuad(const std::string& name, double size_x_m, double size_y_m,
                       const Eigen::Isometry3d& X_WF, int material, double tile_m) {
   if (!(size_x_m > 0.0) || !(size_y_m > 0.0) || !std::isfinite(size_x_m) ||
@@ -110,13 +120,7 @@ render::Mesh MakeQuad(const std::string& name, double size_x_m, double size_y_m,
       m.uvs.emplace_back(static_cast<float>(p_F.x()), static_cast<float>(p_F.y()));
     }
   }
-  const auto id = [nx](int i, int j) { return j * (nx + 1) + i; };
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      m.triangles.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
-      m.triangles.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
-    }
-  }
+  AppendGridTriangles(nx, ny, m);
   return m;
 }
 

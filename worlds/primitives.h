@@ -45,6 +45,11 @@ render::Mesh MakeQuad(const std::string& name, double size_x_m, double size_y_m,
 render::Mesh MakeBox(const std::string& name, const Eigen::Vector3d& size_m,
                      const Eigen::Isometry3d& X_WF, int material);
 
+/// The two triangles of each cell of an (nx + 1) x (ny + 1) vertex grid stored
+/// row by row (vertex i + j (nx + 1)), appended to m.triangles, anticlockwise
+/// seen from +z of the grid's (i, j) frame.
+void AppendGridTriangles(int nx, int ny, render::Mesh& m);
+
 /// A height field z = height(x, y) on [x0, x1] x [y0, y1] with spacing step_m;
 /// UVs are (x, y) in metres.
 template <typename HeightFn>
@@ -63,13 +68,7 @@ render::Mesh MakeHeightField(const std::string& name, double x0, double x1, doub
       m.uvs.emplace_back(static_cast<float>(x), static_cast<float>(y));
     }
   }
-  const auto id = [nx](int i, int j) { return j * (nx + 1) + i; };
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      m.triangles.emplace_back(id(i, j), id(i + 1, j), id(i + 1, j + 1));
-      m.triangles.emplace_back(id(i, j), id(i + 1, j + 1), id(i, j + 1));
-    }
-  }
+  AppendGridTriangles(nx, ny, m);
   return m;
 }
 

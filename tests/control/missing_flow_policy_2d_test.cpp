@@ -1,5 +1,6 @@
 // The missing-flow policy (control/missing_flow_policy_2d.h), alone and through the
 // composed controller's Command, against the single-wall closed forms.
+#include "tests/control/q_closed_form.h"
 #include "control/missing_flow_policy_2d.h"
 
 #include <gtest/gtest.h>
@@ -17,12 +18,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// Closed form of eq (7) for the ideal single wall on the full circle
-// (docs/control-2d.md): q = (pi/4) [sin 2t + 2 sin(tr - t) - sin(tr + t)].
-double QClosedForm(double theta, double theta_ref) {
-  return kPi / 4 *
-         (std::sin(2 * theta) + 2 * std::sin(theta_ref - theta) - std::sin(theta_ref + theta));
-}
+using testing::QClosedForm;
 
 WallController2D Controller(const MissingFlowPolicy2DParams& policy, const WallLaw2DParams& law) {
   WallController2DParams p;

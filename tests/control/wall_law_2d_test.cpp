@@ -1,5 +1,6 @@
 // The paper's law (control/wall_law_2d.h) and its building blocks against closed forms,
 // finite differences and planar geometry.
+#include "tests/control/q_closed_form.h"
 #include "control/wall_law_2d.h"
 
 #include <gtest/gtest.h>
@@ -21,12 +22,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// Closed form of eq (7) for the ideal single wall on the full circle
-// (docs/control-2d.md): q = (pi/4) [sin 2t + 2 sin(tr - t) - sin(tr + t)].
-double QClosedForm(double theta, double theta_ref) {
-  return kPi / 4 *
-         (std::sin(2 * theta) + 2 * std::sin(theta_ref - theta) - std::sin(theta_ref + theta));
-}
+using testing::QClosedForm;
 
 std::vector<double> Lambda(const BearingGrid& grid, double theta) {
   std::vector<double> l(grid.size());

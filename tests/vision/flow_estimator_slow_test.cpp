@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <opencv2/video/tracking.hpp>
+#include "tests/vision/method_test_name.h"
 #include "vision/flow_estimator.h"
 #include "vision/flow_metrics.h"
 
@@ -49,9 +50,7 @@ INSTANTIATE_TEST_SUITE_P(Opencv, MiddleburyAll,
                                            Limit{"pcaflow", 0.86}, Limit{"rlof", 0.86},
                                            Limit{"simpleflow", 0.86}, Limit{"sparsetodense", 0.86}),
                          [](const auto& param_info) {
-                           std::string n = param_info.param.method;
-                           for (auto& c : n) c = (c == '-') ? '_' : c;
-                           return n;
+                           return testing::MethodTestName(param_info.param.method);
                          });
 
 }  // namespace

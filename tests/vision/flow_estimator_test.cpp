@@ -1,6 +1,7 @@
 // Dense flow estimators: the name registry, the input guards, and accuracy on a
 // real, independently made benchmark pair (Middlebury RubberWhale, whose ground
 // truth came from hidden fluorescent texture, Baker et al. IJCV 2011).
+#include "tests/vision/method_test_name.h"
 #include "vision/flow_estimator.h"
 
 #include <gmock/gmock.h>
@@ -180,9 +181,7 @@ INSTANTIATE_TEST_SUITE_P(Opencv, MiddleburyFast,
                          ::testing::Values(Limit{"dis-ultrafast", 0.86}, Limit{"dis-fast", 0.74},
                                            Limit{"dis-medium", 0.49}),
                          [](const auto& param_info) {
-                           std::string n = param_info.param.method;
-                           for (auto& c : n) c = (c == '-') ? '_' : c;
-                           return n;
+                           return testing::MethodTestName(param_info.param.method);
                          });
 
 }  // namespace

@@ -32,6 +32,20 @@ constexpr double kTol_rad_per_s = 1e-3;
 
 // Horizon-only circle, every camera model, translation only: the azimuth rate
 // is the paper's single-wall flow mu sin^2(alpha) on the wall side (theta = 0).
+/// The valid bearings of `circle`, each checked against the single wall's flow
+/// (kWall_m on the left at kMu_per_s) to within tol.
+int ValidBearingsOnTheLeftWall(const control::CircleFlow& circle, double tol) {
+  int valid = 0;
+  for (std::size_t i = 0; i < circle.size(); ++i) {
+    if (!circle.valid[i]) continue;
+    ++valid;
+    EXPECT_NEAR(circle.flow_rad_per_s[i], control::SingleWallFlow(circle.grid.alpha_rad(i), 0.0, kMu_per_s),
+                tol)
+        << "alpha=" << circle.grid.alpha_rad(i);
+  }
+  return valid;
+}
+
 TEST(CircleResampler, ReproducesTheSingleWallFlowOnEveryCameraModel) {
   for (const CameraRig& rig : AllRigs()) {
     const PixelFlow flow = LeftWallFlow(rig, kWall_m, kV_WB_B, Eigen::Vector3d::Zero(), kDt_s);
@@ -73,18 +87,11 @@ TEST(CircleResampler, BandAveragingIsExactForAVerticalWall) {
   p.band_half_height_rad = 25.0 * kPi / 180.0;
   p.band_rows = 7;
   p.azimuth_subsamples = 3;
-  const control::CircleFlow circle = CircleResampler(rig, p).Resample(flow, kDt_s);
-  int valid = 0;
-  for (std::size_t i = 0; i < circle.size(); ++i) {
-    if (!circle.valid[i]) continue;
-    ++valid;
-    // Three azimuth subsamples per cell average mu sin^2 over the cell: the
-    // cell-mean differs from the centre value by mu (step^2 / 12) |cos 2a| <= 4e-4.
-    EXPECT_NEAR(circle.flow_rad_per_s[i], control::SingleWallFlow(circle.grid.alpha_rad(i), 0.0, kMu_per_s),
-                kTol_rad_per_s + 4e-4)
-        << "alpha=" << circle.grid.alpha_rad(i);
-  }
-  EXPECT_GE(valid, 28);
+  // Three azimuth subsamples per cell average mu sin^2 over the cell: the
+  // cell-mean differs from the centre value by mu (step^2 / 12) |cos 2a| <= 4e-4.
+  EXPECT_GE(ValidBearingsOnTheLeftWall(CircleResampler(rig, p).Resample(flow, kDt_s),
+                                       kTol_rad_per_s + 4e-4),
+            28);
 }
 
 // The same band over a scene whose azimuth rate does change with elevation
@@ -97,15 +104,8 @@ TEST(CircleResampler, BandIgnoresInvalidRows) {
   CircleResamplerParams p;
   p.band_half_height_rad = 25.0 * kPi / 180.0;
   p.band_rows = 7;
-  const control::CircleFlow circle = CircleResampler(rig, p).Resample(flow, kDt_s);
-  int valid = 0;
-  for (std::size_t i = 0; i < circle.size(); ++i) {
-    if (!circle.valid[i]) continue;
-    ++valid;
-    EXPECT_NEAR(circle.flow_rad_per_s[i], control::SingleWallFlow(circle.grid.alpha_rad(i), 0.0, kMu_per_s),
-                kTol_rad_per_s);
-  }
-  EXPECT_GE(valid, 28);
+  EXPECT_GE(ValidBearingsOnTheLeftWall(CircleResampler(rig, p).Resample(flow, kDt_s), kTol_rad_per_s),
+            28);
 }
 
 // Translation and rotation together (exact motion of the points, rotation by

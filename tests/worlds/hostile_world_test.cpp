@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "tests/worlds/scene_files.h"
 #include "render/renderer.h"
 #include "render/scene.h"
 #include "worlds/limits.h"
@@ -23,27 +24,15 @@ namespace fs = std::filesystem;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-class HostileWorld : public ::testing::Test {
+class HostileWorld : public testing::SceneFiles {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("wallflow_hostile_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Write(const std::string& name, const std::string& text) {
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-    return (dir_ / name).string();
-  }
+  HostileWorld() : SceneFiles("wallflow_hostile_") {}
   /// LoadWorld(path) throws a message containing `where` (the path, or path:line:) and `what`.
   void ExpectError(const std::string& path, const std::string& what, const std::string& where = "") {
     EXPECT_THAT([&] { LoadWorld(path); },
                 ::testing::ThrowsMessage<std::runtime_error>(
                     AllOf(HasSubstr(where.empty() ? path : where), HasSubstr(what))));
   }
-  fs::path dir_;
 };
 
 TEST_F(HostileWorld, AllZeroPlyIsRefusedBeforeAssimpReadsIt) {

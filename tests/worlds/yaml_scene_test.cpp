@@ -8,6 +8,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
+#include "tests/worlds/scene_files.h"
 #include "control/frames.h"
 #include "render/scene.h"
 #include "worlds/world.h"
@@ -22,26 +23,15 @@ using ::testing::HasSubstr;
 // Vertices pass through one double transform and float storage.
 constexpr double kPosTol_m = 1e-5;
 
-class YamlScene : public ::testing::Test {
+class YamlScene : public testing::SceneFiles {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("wallflow_yaml_test_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Write(const std::string& name, const std::string& text) {
-    std::ofstream(dir_ / name, std::ios::binary) << text;
-    return (dir_ / name).string();
-  }
+  YamlScene() : SceneFiles("wallflow_yaml_test_") {}
   /// Expects LoadWorld(path) to throw a message containing "path:line:" and `what`.
   void ExpectError(const std::string& path, int line, const std::string& what) {
     EXPECT_THAT([&] { LoadWorld(path); },
                 ::testing::ThrowsMessage<std::runtime_error>(
                     AllOf(HasSubstr(path + ":" + std::to_string(line) + ":"), HasSubstr(what))));
   }
-  fs::path dir_;
 };
 
 TEST_F(YamlScene, PrimitivesTransformsAndMaterials) {
@@ -159,9 +149,9 @@ TEST_F(YamlScene, ErrorsNameFileAndLine) {
 TEST_F(YamlScene, MissingTextureAllowedRendersFlat) {
   const std::string path =
       Write("m.yaml", "meshes:\n  - quad: {size: [1, 1]}\n    material: {texture: nope.png}\n");
-  testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStderr();
   const World w = LoadWorld(path, LoadOptions{.allow_missing_textures = true});
-  EXPECT_THAT(testing::internal::GetCapturedStderr(), HasSubstr("nope.png"));
+  EXPECT_THAT(::testing::internal::GetCapturedStderr(), HasSubstr("nope.png"));
   EXPECT_FALSE(w.materials.at(w.meshes.at(0).material).texture);
 }
 
