@@ -58,8 +58,12 @@ struct RenderedSensorParams {
   /// Texture judged for the horizontal (azimuthal) displacement the circle reads;
   /// noise_grey_levels is the renderer's, 0 (only 8-bit rounding), to which the
   /// constructor adds image_noise_grey_levels.
-  vision::CameraFlowParams camera_flow{
-      .validity = {.noise_grey_levels = 0.0, .aperture = vision::TextureAperture::kHorizontal}};
+  vision::CameraFlowParams camera_flow = [] {
+    vision::CameraFlowParams p;
+    p.validity.noise_grey_levels = 0.0;
+    p.validity.aperture = vision::TextureAperture::kHorizontal;
+    return p;
+  }();
   vision::CircleResamplerParams circle{80, 0.0, 1, 1, 0.75, 0.5};
   double image_noise_grey_levels = 0.0;          ///< Sensor noise on each rendered frame (>= 0).
   double gyro_noise_rad_per_s = 0.0;             ///< Per axis, per reading (>= 0).
