@@ -33,7 +33,11 @@ WallController2DParams PresetParams(ControllerPreset preset, const WallLaw2DPara
 }
 
 WallController2D::WallController2D(const WallController2DParams& params)
-    : params_(params), law_(params.law), policy_(params.policy), estimator_(params.estimator) {}
+    : params_(params),
+      law_(params.law),
+      policy_(params.policy),
+      estimator_(params.estimator),
+      reflex_(params.reflex) {}
 
 ControlStep2D WallController2D::Step(const CircleFlow& flow, double measured_yaw_rate_rad_per_s,
                                      double speed_m_per_s, double dt_s) {
@@ -71,7 +75,8 @@ Command2D WallController2D::Command(const CircleFlow& flow, const WallBelief2D& 
   cmd.usable_fraction = UsableFraction(grid, ext);
   cmd.fit = fit;
   cmd.far_fit = far_fit;
-  return cmd;
+  return reflex_.Apply(flow, params_.law.mu_ref_per_s, params_.law.max_yaw_rate_rad_per_s,
+                       cmd.side, cmd);
 }
 
 }  // namespace wallflow::control

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "control/circle_flow.h"
+#include "control/looming_reflex_2d.h"
 #include "control/missing_flow_policy_2d.h"
 #include "control/wall_estimator_2d.h"
 #include "control/wall_law_2d.h"
@@ -34,6 +35,7 @@ struct WallController2DParams {
   WallLaw2DParams law;
   WallEstimator2DParams estimator;
   MissingFlowPolicy2DParams policy;
+  LoomingReflex2DParams reflex;  ///< off in both presets (not yet measured in closed loop)
 };
 
 /// The estimator's and the policy's parameters of `preset` (see ControllerPreset), with
@@ -79,6 +81,7 @@ class WallController2D {
   WallLaw2D law_;
   MissingFlowPolicy2D policy_;
   WallEstimator2D estimator_;
+  LoomingReflex2D reflex_;
 };
 
 }  // namespace wallflow::control

@@ -185,6 +185,9 @@ struct Command2D {
   /// the fit failed the far-wall test.
   bool held = false;
   bool far_fit = false;
+  /// Set by the looming reflex (control/looming_reflex_2d.h): a surface ahead loomed
+  /// and the yaw rate turns away from it.
+  bool reflex = false;
 };
 
 /// The paper's law. Stateless: every call is a pure function of its arguments.

@@ -26,7 +26,7 @@ struct SimArgs {
                       preset = "auto", max_triangles;
   // Expert overrides of the preset; empty: the preset's value.
   std::string antipode_policy, limit_mu_drop, lambda_on_regulated_mu, far_fit_ratio,
-      side_hold_coverage, no_data, belief_filter, belief_min_coverage;
+      side_hold_coverage, no_data, belief_filter, belief_min_coverage, looming_reflex;
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -63,6 +63,7 @@ void SetControllerOverrides(const SimArgs& a, loop::SimConfig* c) {
   if (!a.no_data.empty()) c->no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
   c->belief_filter = ParseOnOff(a.belief_filter, "--belief-filter");
   c->belief_min_coverage = ParseOptional(a.belief_min_coverage, "--belief-min-coverage");
+  c->looming_reflex = ParseOnOff(a.looming_reflex, "--looming-reflex");
 }
 
 void Run(const SimArgs& a) {
@@ -187,6 +188,9 @@ void AddControllerOverrides(CLI::App* sub, SimArgs* a) {
   sub->add_option("--belief-min-coverage", a->belief_min_coverage,
                   std::string(expert) + "fits below this coverage do not enter the believed wall "
                   "(robust 0.1, paper 0)");
+  sub->add_option("--looming-reflex", a->looming_reflex,
+                  "on: turn away when the flow around the heading looms (a surface ahead nearer "
+                  "than --distance; docs/generalization.md); off (both presets)");
 }
 
 }  // namespace

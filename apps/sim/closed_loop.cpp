@@ -186,6 +186,7 @@ control::WallController2DParams ControllerParams(const SimConfig& c) {
   law.steering_gain = c.steering_gain;
   if (c.max_yaw_rate_rad_per_s > 0.0) law.max_yaw_rate_rad_per_s = c.max_yaw_rate_rad_per_s;
   control::WallController2DParams p = control::PresetParams(ResolvePreset(c), law);
+  p.reflex.enabled = c.looming_reflex.value_or(p.reflex.enabled);
   if (!c.missing_flow) {  // Every sample is fed as measured: nothing for the policy to do.
     p.policy = {};
     p.estimator = {};
@@ -215,6 +216,7 @@ void AddControllerJson(const SimConfig& c, nlohmann::ordered_json& j) {
   j["no_data"] = NoDataActionName(p.policy.no_data);
   j["belief_filter"] = p.estimator.belief_filter;
   j["belief_min_coverage"] = p.estimator.belief_min_coverage;
+  j["looming_reflex"] = p.reflex.enabled;
 }
 
 void ValidateSimConfig(const SimConfig& c) {

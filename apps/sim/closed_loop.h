@@ -67,6 +67,8 @@ struct SimConfig {
   std::optional<control::NoDataAction> no_data;
   std::optional<bool> belief_filter;
   std::optional<double> belief_min_coverage;
+  /// The looming reflex (control/looming_reflex_2d.h); unset: the preset's (off).
+  std::optional<bool> looming_reflex;
   // The rendered sensor only (docs/closed-loop.md gives the reasons for the defaults).
   std::string camera = "cylinder:360x48:60";  ///< vision/camera_model.h spec.
   std::string flow_method = "dis-fast";       ///< vision::FlowMethodNames().
