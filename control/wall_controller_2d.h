@@ -35,7 +35,7 @@ struct WallController2DParams {
   WallLaw2DParams law;
   WallEstimator2DParams estimator;
   MissingFlowPolicy2DParams policy;
-  LoomingReflex2DParams reflex;  ///< off in both presets (not yet measured in closed loop)
+  LoomingReflex2DParams reflex;  ///< off in both presets (docs/closed-loop.md)
 };
 
 /// The estimator's and the policy's parameters of `preset` (see ControllerPreset), with
