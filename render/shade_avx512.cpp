@@ -8,8 +8,11 @@ namespace wallflow::render::detail {
 #if WALLFLOW_HAVE_AVX2_KERNELS
 // GCC 12's AVX-512 headers start some intrinsics from _mm512_undefined_*(),
 // which -Wmaybe-uninitialized reports once inlined (GCC bug 105593).
+// Clang has no such warning (and warns about the unknown name).
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 // The same kernel for AVX-512: all 16 lanes of a packet in one register, so a
 // packet is one dependency chain of half the instructions (the AVX2 kernel's
 // two groups run one after the other), the level tables one permute each, the
@@ -261,7 +264,9 @@ WALLFLOW_AVX512 void ShadePacketAvx512(const ShadingRecord* records, const Padde
   _mm_storeu_si128(reinterpret_cast<__m128i*>(grey), _mm512_cvtusepi32_epi8(g));
   _mm_storeu_si128(reinterpret_cast<__m128i*>(textured), _mm512_cvtusepi32_epi8(textured_id));
 }
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 #else
 void ShadePacketAvx512(const ShadingRecord*, const PaddedGrey*, const unsigned*, unsigned, const HitPacket16&,
                        const RayPacket16&, const float*, float, std::uint8_t, std::uint8_t*, std::uint8_t*,

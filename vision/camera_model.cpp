@@ -12,13 +12,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
-#include <opencv2/core.hpp>
-#include <opencv2/core/persistence.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "control/frames.h"
+#include "vision/calibration_file.h"
 
 namespace wallflow::vision {
 namespace {
@@ -177,29 +176,6 @@ bool InsideImage(const Eigen::Vector2d& uv, int width, int height) {
 
 }  // namespace
 
-namespace {
-/// OpenCV allocates an !!opencv-matrix of the declared rows x cols before it
-/// reads the data: a calibration file declaring 1e9 rows exhausts memory
-/// (found by tests/fuzz/fuzz_camera.cpp). The matrices read here hold at most
-/// 16 values, so anything declaring more is refused first.
-void CheckDeclaredSize(const cv::FileNode& n, const std::string& spec, const std::string& file,
-                       const std::string& name) {
-  constexpr double kMaxValues = 16;
-  double declared = 0;
-  if (n.isMap()) {
-    const cv::FileNode r = n["rows"], c = n["cols"];
-    const double rows = r.isInt() ? static_cast<int>(r) : -1.0;
-    const double cols = c.isInt() ? static_cast<int>(c) : -1.0;
-    declared = rows >= 0 && cols >= 0 ? rows * cols : kMaxValues + 1;
-  } else if (n.isSeq()) {
-    declared = static_cast<double>(n.size());
-  }
-  if (declared > kMaxValues) {
-    Fail(spec, file + ": " + name + " declares more than 16 values");
-  }
-}
-}  // namespace
-
 CameraModel CameraModel::Parse(const std::string& spec) {
   CameraModel m;
   m.spec_ = spec;
@@ -214,54 +190,31 @@ CameraModel CameraModel::Parse(const std::string& spec) {
     if (!std::filesystem::is_regular_file(file)) {
       Fail(spec, "calibration file '" + file + "' does not exist");
     }
-    cv::Mat K, D;
-    int w = 0, h = 0;
+    KbCalibration calib;
     try {
-      cv::FileStorage fs(file, cv::FileStorage::READ);
-      if (!fs.isOpened()) Fail(spec, "cannot read calibration file '" + file + "'");
-      CheckDeclaredSize(fs["camera_matrix"], spec, file, "camera_matrix");
-      CheckDeclaredSize(fs["distortion_coefficients"], spec, file, "distortion_coefficients");
-      fs["camera_matrix"] >> K;
-      fs["distortion_coefficients"] >> D;
-      cv::FileNode wn = fs["image_width"], hn = fs["image_height"];
-      if (wn.empty()) wn = fs["width"];
-      if (hn.empty()) hn = fs["height"];
-      if (!wn.empty() && wn.isInt()) w = static_cast<int>(wn);
-      if (!hn.empty() && hn.isInt()) h = static_cast<int>(hn);
-    } catch (const cv::Exception& e) {
-      Fail(spec, "cannot parse calibration file '" + file + "': " + e.err);
-    } catch (const std::invalid_argument&) {
-      throw;
-    } catch (const std::exception& e) {
-      // OpenCV's parser lets std::length_error and std::bad_alloc through on
-      // malformed files (found by tests/fuzz/fuzz_camera.cpp).
-      Fail(spec, "cannot parse calibration file '" + file + "': " + e.what());
+      calib = ReadKbCalibration(file);
+    } catch (const std::invalid_argument& e) {
+      Fail(spec, e.what());
     }
-    if (K.rows != 3 || K.cols != 3) {
-      Fail(spec, file + ": camera_matrix must be a 3x3 matrix");
-    }
-    if (D.total() != 4) {
-      Fail(spec, file + ": distortion_coefficients must hold 4 values k1..k4 (OpenCV fisheye)");
-    }
+    const int w = calib.width, h = calib.height;
     if (w < 1 || w > kMaxResolution || h < 1 || h > kMaxResolution) {
       Fail(spec, file + ": image_width and image_height must be integers 1.." +
                      std::to_string(kMaxResolution) + ", got " + std::to_string(w) + "x" +
                      std::to_string(h));
     }
-    K.convertTo(K, CV_64F);
-    D.convertTo(D, CV_64F);
     m.projection_ = Projection::kKannalaBrandt;
     m.width_ = w;
     m.height_ = h;
-    m.focal_xy_px_ = {K.at<double>(0, 0), K.at<double>(1, 1)};
-    m.principal_px_ = {K.at<double>(0, 2), K.at<double>(1, 2)};
+    m.focal_xy_px_ = {calib.fx, calib.fy};
+    m.principal_px_ = {calib.cx, calib.cy};
     if (!(m.focal_xy_px_.x() > 0.0 && m.focal_xy_px_.y() > 0.0 &&
           std::isfinite(m.focal_xy_px_.x()) && std::isfinite(m.focal_xy_px_.y()))) {
       Fail(spec, file + ": camera_matrix focal lengths must be positive");
     }
-    for (int i = 0; i < 4; ++i) {
-      m.kb_k_[i] = D.at<double>(i);
-      if (!std::isfinite(m.kb_k_[i])) Fail(spec, file + ": distortion coefficient not finite");
+    if (!m.principal_px_.allFinite()) Fail(spec, file + ": principal point not finite");
+    m.kb_k_ = calib.k;
+    for (const double k : m.kb_k_) {
+      if (!std::isfinite(k)) Fail(spec, file + ": distortion coefficient not finite");
     }
     m.fov_rad_ = 2.0 * KannalaBrandtThetaMax(Radial{m.projection_, &m.kb_k_});
     if (!(m.fov_rad_ > 0.0)) Fail(spec, file + ": distortion leaves no valid field of view");

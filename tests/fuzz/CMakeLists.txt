@@ -18,7 +18,8 @@ target_link_libraries(fuzzlib_worlds PUBLIC assimp::assimp)
 target_compile_definitions(fuzzlib_worlds PRIVATE
   $<TARGET_PROPERTY:wallflow_worlds,COMPILE_DEFINITIONS>)
 target_compile_options(fuzzlib_worlds PRIVATE -ffp-contract=off)
-fuzz_library(fuzzlib_vision ${root}/vision/camera_model.cpp ${root}/vision/gyro_log.cpp)
+fuzz_library(fuzzlib_vision ${root}/vision/camera_model.cpp ${root}/vision/calibration_file.cpp
+  ${root}/vision/gyro_log.cpp)
 file(GLOB parse_source ${root}/apps/*/parse.cpp)
 fuzz_library(fuzzlib_parse ${parse_source})
 file(GLOB config_source ${root}/apps/*/config.cpp)

@@ -1,6 +1,4 @@
-// Kannala-Brandt calibration files that declare matrices larger than a camera
-// needs: OpenCV would allocate the declared size before reading the data (a
-// 48 GB allocation from a 1 KB file, found by tests/fuzz/fuzz_camera.cpp).
+// Kannala-Brandt calibration files found hostile by tests/fuzz/fuzz_camera.cpp.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -24,25 +22,31 @@ TEST(CameraHostile, CalibrationDeclaringAHugeMatrixIsRefusedBeforeAllocating) {
                          "   dt: d\n   data: [ 0., 0., 0., 0. ]\n";
   EXPECT_THAT([&] { CameraModel::Parse("kb:" + path.string()); },
               ::testing::ThrowsMessage<std::invalid_argument>(
-                  ::testing::HasSubstr("camera_matrix declares more than 16 values")));
+                  ::testing::HasSubstr("camera_matrix declares 1000000000x12 values")));
   std::filesystem::remove(path);
 }
 
-TEST(CameraHostile, CalibrationThatBreaksOpenCvsParserIsAnInvalidArgument) {
-  // A fuzzer finding: OpenCV's FileStorage threw std::length_error on it. The
-  // corpus file's first byte is fuzz_camera's selector, the rest the YAML.
-  std::ifstream in(std::string(WALLFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/camera/kb_length_error",
+// Fuzzer findings against OpenCV's FileStorage, which read these files before
+// vision/calibration_file.cpp did: it threw std::length_error on the first and
+// never returned on the second. Each corpus file's first byte is fuzz_camera's
+// selector, the rest the YAML.
+class CameraHostileCorpus : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CameraHostileCorpus, IsAnInvalidArgumentNamingTheFile) {
+  std::ifstream in(std::string(WALLFLOW_SOURCE_DIR) + "/tests/fuzz/corpus/camera/" + GetParam(),
                    std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   ASSERT_GT(bytes.size(), 1u);
   const auto path = std::filesystem::temp_directory_path() /
-                    ("wallflow_kb_len_" + std::to_string(::getpid()) + ".yaml");
+                    ("wallflow_kb_" + std::string(GetParam()) + std::to_string(::getpid()));
   std::ofstream(path, std::ios::binary) << bytes.substr(1);
   EXPECT_THAT([&] { CameraModel::Parse("kb:" + path.string()); },
-              ::testing::ThrowsMessage<std::invalid_argument>(
-                  ::testing::HasSubstr("cannot parse calibration file")));
+              ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr(path.string())));
   std::filesystem::remove(path);
 }
+
+INSTANTIATE_TEST_SUITE_P(Findings, CameraHostileCorpus,
+                         ::testing::Values("kb_length_error", "kb_opencv_hang"));
 
 }  // namespace
 }  // namespace wallflow::vision
