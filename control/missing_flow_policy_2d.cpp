@@ -18,6 +18,13 @@ MissingFlowPolicy2D::MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params
       throw std::invalid_argument(os.str());
     }
   }
+  if (!(params.side_switch_ratio > 0.0 && params.side_switch_ratio <= 1.0)) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "missing-flow policy parameter side_switch_ratio must be in (0, 1], got "
+       << params.side_switch_ratio;
+    throw std::invalid_argument(os.str());
+  }
 }
 
 ExtendedFlow MissingFlowPolicy2D::Kappa(const CircleFlow& flow, const WallBelief2D& belief) const {
@@ -38,6 +45,18 @@ WallSide MissingFlowPolicy2D::MeasuredSide(WallSide requested, const SingleWallF
                     belief.side != WallSide::kAuto &&
                     (far_fit || fit.coverage < params_.side_hold_coverage);
   return keep ? belief.side : requested;
+}
+
+bool MissingFlowPolicy2D::KeepsSide(const Command2D& free_choice,
+                                    const WallBelief2D& belief) const {
+  if (!free_choice.flow_available || !belief.valid || belief.side == WallSide::kAuto ||
+      free_choice.side == belief.side) {
+    return false;
+  }
+  const bool left = belief.side == WallSide::kLeft;
+  const double held = left ? free_choice.cost_left : free_choice.cost_right;
+  const double other = left ? free_choice.cost_right : free_choice.cost_left;
+  return !(other < params_.side_switch_ratio * held);
 }
 
 LawModifiers MissingFlowPolicy2D::Modifiers(const WallBelief2D& belief) const {

@@ -39,6 +39,11 @@ struct MissingFlowPolicy2DParams {
   /// Below this fit coverage the Section 4 side switch is not evaluated: the side stays
   /// the belief's. 0: off. In [0, 1].
   double side_hold_coverage = 0.0;
+  /// Hysteresis of the Section 4 side switch: where it is evaluated and the belief has
+  /// a side, the law moves to the other side only if that side's E is below this
+  /// fraction of the belief side's E (a near tie keeps the side instead of following
+  /// the flow's noise). 1: the paper (the smaller E). In (0, 1].
+  double side_switch_ratio = 1.0;
   NoDataAction no_data = NoDataAction::kStraight;
 };
 
@@ -60,6 +65,11 @@ class MissingFlowPolicy2D {
   /// and the fit is of a farther wall (`far_fit`) or covers less than side_hold_coverage.
   WallSide MeasuredSide(WallSide requested, const SingleWallFit& fit, bool far_fit,
                         const WallBelief2D& belief) const;
+
+  /// Whether a command the law steered with the side free (kAuto) must go back to the
+  /// belief's side: it chose the other side, yet that side's E is not below
+  /// side_switch_ratio times the belief side's (Command2D::cost_left, cost_right).
+  bool KeepsSide(const Command2D& free_choice, const WallBelief2D& belief) const;
 
   /// The law's modifiers: the floor (limit_mu_drop) and the normalisation.
   LawModifiers Modifiers(const WallBelief2D& belief) const;

@@ -26,6 +26,7 @@ WallController2DParams PresetParams(ControllerPreset preset, const WallLaw2DPara
   p.policy.lambda_on_regulated_mu = true;
   p.policy.far_fit_ratio = 0.7;
   p.policy.side_hold_coverage = 0.3;
+  p.policy.side_switch_ratio = 0.3;
   p.policy.no_data = NoDataAction::kBelievedWall;
   p.estimator.belief_filter = true;
   p.estimator.belief_min_coverage = 0.1;
@@ -61,8 +62,14 @@ Command2D WallController2D::Command(const CircleFlow& flow, const WallBelief2D& 
   const bool far_fit = policy_.IsFarFit(fit, belief);
   const WallSide requested = params_.law.side;
   const LawModifiers modifiers = policy_.Modifiers(belief);
-  Command2D cmd = law_.Steer(grid, ext, fit,
-                             policy_.MeasuredSide(requested, fit, far_fit, belief), modifiers);
+  const WallSide side = policy_.MeasuredSide(requested, fit, far_fit, belief);
+  Command2D cmd = law_.Steer(grid, ext, fit, side, modifiers);
+  if (side == WallSide::kAuto && policy_.KeepsSide(cmd, belief)) {
+    const double cost_left = cmd.cost_left, cost_right = cmd.cost_right;
+    cmd = law_.Steer(grid, ext, fit, belief.side, modifiers);
+    cmd.cost_left = cost_left;
+    cmd.cost_right = cost_right;
+  }
   if (policy_.SteersOnBelief(cmd.flow_available, belief)) {
     // Nothing usable measured: the believed wall's flow on the full circle stands in.
     const ExtendedFlow believed =

@@ -26,7 +26,7 @@ struct SimArgs {
                       preset = "auto", max_triangles;
   // Expert overrides of the preset; empty: the preset's value.
   std::string antipode_policy, limit_mu_drop, lambda_on_regulated_mu, far_fit_ratio,
-      side_hold_coverage, no_data, belief_filter, belief_min_coverage, looming_reflex;
+      side_hold_coverage, side_switch_ratio, no_data, belief_filter, belief_min_coverage, looming_reflex;
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -60,6 +60,7 @@ void SetControllerOverrides(const SimArgs& a, loop::SimConfig* c) {
   c->lambda_on_regulated_mu = ParseOnOff(a.lambda_on_regulated_mu, "--lambda-on-regulated-mu");
   c->far_fit_ratio = ParseOptional(a.far_fit_ratio, "--far-fit-ratio");
   c->side_hold_coverage = ParseOptional(a.side_hold_coverage, "--side-hold-coverage");
+  c->side_switch_ratio = ParseOptional(a.side_switch_ratio, "--side-switch-ratio");
   if (!a.no_data.empty()) c->no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
   c->belief_filter = ParseOnOff(a.belief_filter, "--belief-filter");
   c->belief_min_coverage = ParseOptional(a.belief_min_coverage, "--belief-min-coverage");
@@ -179,6 +180,10 @@ void AddControllerOverrides(CLI::App* sub, SimArgs* a) {
   sub->add_option("--side-hold-coverage", a->side_hold_coverage,
                   std::string(expert) + "below this fit coverage the left/right switch keeps the "
                   "believed side (robust 0.3, paper 0 = off)");
+  sub->add_option("--side-switch-ratio", a->side_switch_ratio,
+                  std::string(expert) + "hysteresis of the left/right switch: move to the other "
+                  "side only where its cost E is below this fraction of the believed side's "
+                  "(paper 1 = the smaller E)");
   sub->add_option("--no-data", a->no_data,
                   std::string(expert) + "with no usable sample: straight (q = 0; paper) or belief "
                   "(the law on the believed wall; robust)");

@@ -198,6 +198,7 @@ control::WallController2DParams ControllerParams(const SimConfig& c) {
   f.lambda_on_regulated_mu = c.lambda_on_regulated_mu.value_or(f.lambda_on_regulated_mu);
   f.far_fit_ratio = c.far_fit_ratio.value_or(f.far_fit_ratio);
   f.side_hold_coverage = c.side_hold_coverage.value_or(f.side_hold_coverage);
+  f.side_switch_ratio = c.side_switch_ratio.value_or(f.side_switch_ratio);
   f.no_data = c.no_data.value_or(f.no_data);
   control::WallEstimator2DParams& e = p.estimator;
   e.belief_filter = c.belief_filter.value_or(e.belief_filter);
@@ -213,6 +214,7 @@ void AddControllerJson(const SimConfig& c, nlohmann::ordered_json& j) {
   j["lambda_on_regulated_mu"] = p.policy.lambda_on_regulated_mu;
   j["far_fit_ratio"] = p.policy.far_fit_ratio;
   j["side_hold_coverage"] = p.policy.side_hold_coverage;
+  j["side_switch_ratio"] = p.policy.side_switch_ratio;
   j["no_data"] = NoDataActionName(p.policy.no_data);
   j["belief_filter"] = p.estimator.belief_filter;
   j["belief_min_coverage"] = p.estimator.belief_min_coverage;
@@ -229,6 +231,10 @@ void ValidateSimConfig(const SimConfig& c) {
     if (*value > 1.0) {
       throw std::invalid_argument(fmt::format("{}: must be in [0, 1], got {}", option, *value));
     }
+  }
+  if (c.side_switch_ratio && !(*c.side_switch_ratio > 0.0 && *c.side_switch_ratio <= 1.0)) {
+    throw std::invalid_argument(
+        fmt::format("--side-switch-ratio: must be in (0, 1], got {}", *c.side_switch_ratio));
   }
   if (c.sensor != "ideal" && c.sensor != "rendered") {
     throw std::invalid_argument(

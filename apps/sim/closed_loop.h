@@ -64,6 +64,7 @@ struct SimConfig {
   std::optional<bool> lambda_on_regulated_mu;
   std::optional<double> far_fit_ratio;
   std::optional<double> side_hold_coverage;
+  std::optional<double> side_switch_ratio;
   std::optional<control::NoDataAction> no_data;
   std::optional<bool> belief_filter;
   std::optional<double> belief_min_coverage;

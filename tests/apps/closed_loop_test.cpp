@@ -183,6 +183,8 @@ TEST(ClosedLoop, BadControllerOptionsNameTheOption) {
   EXPECT_THAT(message([](SimConfig& c) { c.far_fit_ratio = 1.5; }), HasSubstr("--far-fit-ratio"));
   EXPECT_THAT(message([](SimConfig& c) { c.side_hold_coverage = -0.1; }),
               HasSubstr("--side-hold-coverage"));
+  EXPECT_THAT(message([](SimConfig& c) { c.side_switch_ratio = 0.0; }),
+              HasSubstr("--side-switch-ratio"));
   EXPECT_THAT(message([](SimConfig& c) { c.belief_min_coverage = NAN; }),
               HasSubstr("--belief-min-coverage"));
   EXPECT_THROW(ParseAntipodePolicy("one-sided", "--antipode-policy"), std::invalid_argument);

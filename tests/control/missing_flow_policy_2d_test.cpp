@@ -105,6 +105,59 @@ TEST(MissingFlowPolicy2D, LowCoverageKeepsTheBelievedSide) {
   EXPECT_EQ(Controller(pp, law).Command(f, b).side, WallSide::kRight);
 }
 
+// A straight corridor along the heading: the left wall at v / mu_left, the right one
+// at v / mu_right, each bearing seeing the wall on its side.
+CircleFlow CorridorFlow(const BearingGrid& grid, double mu_left, double mu_right) {
+  const CircleFlow left = SingleWallCircleFlow(grid, 0.0, mu_left);
+  CircleFlow f = SingleWallCircleFlow(grid, kPi, mu_right);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (std::sin(grid.alpha_rad(i)) > 0.0) {
+      f.flow_rad_per_s[i] = left.flow_rad_per_s[i];
+      f.valid[i] = left.valid[i];
+    }
+  }
+  return f;
+}
+
+TEST(MissingFlowPolicy2D, SideSwitchNeedsTheOtherSideClearlyCheaper) {
+  // The right wall 10 % nearer than the left: the free Section 4 switch takes the
+  // right, by a cost ratio E_right / E_left = rho < 1. With the belief on the left, a
+  // side_switch_ratio above rho still switches, one below keeps the left and steers
+  // exactly as the law fixed to the left would. The right wall three times nearer
+  // is cheaper by far more, and switches at a ratio of 0.5 too.
+  const BearingGrid grid(80);
+  WallLaw2DParams law;
+  law.distance_control = false;
+  const CircleFlow f = CorridorFlow(grid, 0.5, 0.55);
+  const Command2D free = WallLaw2D(law).Update(f);
+  ASSERT_TRUE(free.flow_available);
+  ASSERT_EQ(free.side, WallSide::kRight);
+  const double rho = free.cost_right / free.cost_left;
+  ASSERT_GT(rho, 0.0);
+  ASSERT_LT(rho, 1.0);
+  WallBelief2D b{true, 0.0, 0.5};
+  b.side = WallSide::kLeft;
+  const auto command = [&](double ratio, const CircleFlow& flow) {
+    MissingFlowPolicy2DParams pp;
+    pp.side_switch_ratio = ratio;
+    return Controller(pp, law).Command(flow, b);
+  };
+  EXPECT_EQ(command(1.0, f).side, WallSide::kRight);
+  EXPECT_EQ(command(std::min(1.0, 1.01 * rho), f).side, WallSide::kRight);
+  const Command2D kept = command(0.99 * rho, f);
+  EXPECT_EQ(kept.side, WallSide::kLeft);
+  const Command2D fixed_left =
+      WallLaw2D(law).Steer(grid, Kappa(f, AntipodePolicy::kRequireBoth), kept.fit, WallSide::kLeft);
+  EXPECT_EQ(kept.q, fixed_left.q);
+  EXPECT_EQ(kept.theta_ref_rad, 0.0);
+  EXPECT_EQ(kept.cost_left, free.cost_left);  // Both costs as evaluated, for the log.
+  EXPECT_EQ(kept.cost_right, free.cost_right);
+  EXPECT_EQ(command(0.5, CorridorFlow(grid, 0.5, 1.5)).side, WallSide::kRight);
+  // Without a believed side there is nothing to hold.
+  b.side = WallSide::kAuto;
+  EXPECT_EQ(command(0.99 * rho, f).side, WallSide::kRight);
+}
+
 TEST(MissingFlowPolicy2D, NoDataSteersOnTheBelievedWallsClosedForm) {
   // Nothing measured; the belief: the left wall at d = 1 m (mu_b = 0.5 = mu_r, so
   // theta_r = 0) approached at theta_b = 0.6 rad. The command is eq (7) on the believed
@@ -174,6 +227,11 @@ TEST(MissingFlowPolicy2D, BadParametersThrowNamingThem) {
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
+  }
+  for (const double ratio : {0.0, -0.5, 1.5}) {
+    MissingFlowPolicy2DParams p;
+    p.side_switch_ratio = ratio;
+    EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument) << ratio;
   }
 }
 
