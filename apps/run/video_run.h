@@ -88,7 +88,14 @@ struct VideoConfig {
   int flow_workers = 2;
   vision::CameraFlowParams camera_flow;
   vision::CircleResamplerParams circle{80, 0.0, 1, 1, 0.75, 0.5};
-  control::WallLaw2DParams follower;  ///< The law's parameters (side, distance, gains).
+  /// The law's parameters (side, gains, distance regulation). Regulation is off by
+  /// default, as on the command line: a clip's speed is unknown, so mu_r = v / d is
+  /// too (`--mu-ref` sets it).
+  control::WallLaw2DParams follower = [] {
+    control::WallLaw2DParams p;
+    p.distance_control = false;
+    return p;
+  }();
   /// The controller's preset (control/wall_controller_2d.h), stepped over the clip with
   /// its wall estimator.
   control::ControllerPreset preset = control::ControllerPreset::kRobust;

@@ -4,7 +4,7 @@
 // derotating with it must remove most of the rotation the flow shows, where the gyro
 // alone makes it worse (x0.8: the stabiliser removed the walking jitter the gyro
 // measures). Properties with margins (docs/video.md has the measured figures:
-// reduction x6.1, 96 % of the flow's rotation explained, flow/orientation scale 1.01).
+// reduction x3.7, 93 % of the flow's rotation explained, flow/orientation scale 1.03).
 #include "apps/run/video_run.h"
 
 #include <gtest/gtest.h>
@@ -49,6 +49,24 @@ TEST(VideoMax, StabiliserOrientationsDerotateTheImage) {
   // The lens profile's angular scale against the orientation's.
   EXPECT_NEAR(o.flow_to_orientation_scale, 1.0, 0.1);
   EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+
+  // For its first 9.5 s the clip walks beside a building wall on the left, 2-3 m
+  // away (seen in the frames; issue 15's target): the robust controller must keep the
+  // wall on the left in >= 90 % of the pairs with flow, changing side at most 3 times.
+  int with_flow = 0, left = 0, changes = 0;
+  control::WallSide previous = control::WallSide::kAuto;
+  for (const VideoStep& s : r.steps) {
+    if (s.t_s > 9.5 || !s.command.flow_available) continue;
+    ++with_flow;
+    left += s.command.side == control::WallSide::kLeft ? 1 : 0;
+    changes += previous != control::WallSide::kAuto && s.command.side != previous ? 1 : 0;
+    previous = s.command.side;
+  }
+  std::printf("walk: %d pairs with flow, %d on the left, %d side changes\n", with_flow, left,
+              changes);
+  EXPECT_GT(with_flow, 200);
+  EXPECT_GE(left, 0.9 * with_flow);
+  EXPECT_LE(changes, 3);
 }
 
 }  // namespace
