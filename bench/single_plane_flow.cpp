@@ -8,7 +8,7 @@
 //   single_plane_flow [--flow METHOD] [--camera SPEC] [--seeds A..B] [--yaw-rate W]
 //                     [--distance D] [--speed V] [--rate HZ] [--dump DIR]
 //                     [--dis-finest-scale L] [--dis-patch P] [--dis-stride S] [--dis-refinement N]
-//                     [--dis-mean-norm 0|1] [--row-margin PX] [--max-flow-sd PX]
+//                     [--dis-mean-norm 0|1] [--row-margin PX] [--max-flow-sd PX] [--max-flow-sd-rel R]
 //                     [--min-local-snr X] [--image-noise GREY]
 //
 // Writes a TSV table on stdout, one row per (class, seed), then one summary row per
@@ -80,6 +80,7 @@ Options Parse(int argc, char** argv) {
     else if (a == "--dis-mean-norm") o.sensor.dis.mean_normalization = std::stoi(v);
     else if (a == "--row-margin") o.sensor.flow_row_margin_px = std::stoi(v);
     else if (a == "--max-flow-sd") o.sensor.camera_flow.validity.max_flow_sd_px = std::stod(v);
+    else if (a == "--max-flow-sd-rel") o.sensor.camera_flow.validity.max_flow_sd_rel = std::stod(v);
     else if (a == "--min-local-snr") o.sensor.camera_flow.validity.min_local_snr = std::stod(v);
     else if (a == "--image-noise") o.sensor.image_noise_grey_levels = std::stod(v);
     else if (a == "--seeds") {

@@ -90,7 +90,8 @@ PixelFlow CameraFlow::Estimate(const cv::Mat& grey0, const cv::Mat& grey1) {
   const cv::Mat p1 = pad_px_ > 0 ? PadSeam(b1, pad_px_) : b1;
   PixelFlow padded = estimator_->Estimate(p0, p1);
   cv::Mat valid = padded.valid & TextureMask(p0, params_.validity,
-                                             params_.texture_scale.value_or(estimator_->texture_scale()));
+                                             params_.texture_scale.value_or(estimator_->texture_scale()),
+                                             padded.flow_px_per_frame);
   if (params_.validity.max_forward_backward_px > 0.0) {
     const PixelFlow backward = estimator_->Estimate(p1, p0);
     valid &= ForwardBackwardMask(padded.flow_px_per_frame, backward.flow_px_per_frame,

@@ -107,10 +107,33 @@ cv::Mat PredictedFlowSd(const cv::Mat& grey, const ValidityParams& params, const
   return sd;
 }
 
-cv::Mat TextureMask(const cv::Mat& grey, const ValidityParams& params, const TextureScale& scale) {
+cv::Mat TextureMask(const cv::Mat& grey, const ValidityParams& params, const TextureScale& scale,
+                    const cv::Mat& flow_px) {
+  if (!(params.max_flow_sd_rel >= 0.0) || !std::isfinite(params.max_flow_sd_rel)) {
+    throw std::invalid_argument("texture mask: max relative flow sd must be finite and >= 0, got " +
+                                std::to_string(params.max_flow_sd_rel));
+  }
+  if (!flow_px.empty() && (flow_px.type() != CV_32FC2 || flow_px.size() != grey.size())) {
+    throw std::invalid_argument("texture mask: the flow must be CV_32FC2 of the image's size");
+  }
   const cv::Mat sd = PredictedFlowSd(grey, params, scale);
   cv::Mat mask;
-  cv::compare(sd, params.max_flow_sd_px, mask, cv::CMP_LE);
+  if (flow_px.empty() || params.max_flow_sd_rel == 0.0) {
+    cv::compare(sd, params.max_flow_sd_px, mask, cv::CMP_LE);
+    return mask;
+  }
+  mask.create(grey.size(), CV_8UC1);
+  const auto abs_bound = static_cast<float>(params.max_flow_sd_px);
+  const auto rel = static_cast<float>(params.max_flow_sd_rel);
+  for (int r = 0; r < grey.rows; ++r) {
+    const float* s = sd.ptr<float>(r);
+    const cv::Vec2f* f = flow_px.ptr<cv::Vec2f>(r);
+    std::uint8_t* m = mask.ptr<std::uint8_t>(r);
+    for (int c = 0; c < grey.cols; ++c) {
+      const float bound = std::max(abs_bound, rel * std::hypot(f[c][0], f[c][1]));
+      m[c] = s[c] <= bound ? 255 : 0;  // NaN flow: the absolute bound (max keeps it).
+    }
+  }
   return mask;
 }
 

@@ -36,6 +36,11 @@ struct ValidityParams {
   /// patch around it, at the flow's scale, a standard deviation of at most this
   /// many full-resolution pixels (the least-squares bound noise / sqrt(information)).
   double max_flow_sd_px = 0.1;
+  /// ... or of at most this fraction of the displacement measured there (when the
+  /// mask is given the flow): what the wide-field integrals need is the error
+  /// relative to the flow, and a surface close by, whose texture the camera sees
+  /// magnified and therefore smooth, moves by many pixels. 0: the absolute bound alone.
+  double max_flow_sd_rel = 0.0;
   /// A pixel is also flat (untextured) if the gradient energy of its own 3 x 3
   /// neighbourhood at the flow's level is below this many times what the noise alone
   /// gives there on average: patch matching lends such a pixel (a textureless sky or
@@ -61,9 +66,12 @@ struct ValidityParams {
 cv::Mat PredictedFlowSd(const cv::Mat& grey, const ValidityParams& params, const TextureScale& scale);
 
 /// CV_8UC1, 255 where grey (CV_8UC1) is textured at the flow's scale:
-/// PredictedFlowSd <= params.max_flow_sd_px. Throws std::invalid_argument on a
-/// non-grey image or bad params.
-cv::Mat TextureMask(const cv::Mat& grey, const ValidityParams& params, const TextureScale& scale = {});
+/// PredictedFlowSd <= max(params.max_flow_sd_px, params.max_flow_sd_rel |flow|), with
+/// |flow| the length of `flow_px` (CV_32FC2 of grey's size, pixels; empty: 0).
+/// Throws std::invalid_argument on a non-grey image, a flow of another size or type,
+/// or bad params.
+cv::Mat TextureMask(const cv::Mat& grey, const ValidityParams& params, const TextureScale& scale = {},
+                    const cv::Mat& flow_px = {});
 
 /// CV_8UC1, 255 where the forward flow (frame 0 -> 1) and the backward flow
 /// (1 -> 0), both CV_32FC2 pixels/frame of the same size, agree: the backward

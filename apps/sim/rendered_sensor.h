@@ -62,6 +62,7 @@ struct RenderedSensorParams {
     vision::CameraFlowParams p;
     p.validity.noise_grey_levels = 0.0;
     p.validity.aperture = vision::TextureAperture::kHorizontal;
+    p.validity.max_flow_sd_rel = 0.1;
     return p;
   }();
   vision::CircleResamplerParams circle{80, 0.0, 1, 1, 0.75, 0.5};

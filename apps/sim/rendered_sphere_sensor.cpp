@@ -37,7 +37,8 @@ RenderedSensorParams CameraParams(const RenderedSphereSensorParams& p) {
   c.flow_row_margin_px = -1;
   c.dis = {};
   c.camera_flow = {};
-  c.camera_flow.validity = {0.0, 0.0453, 0.0, vision::TextureAperture::kBoth, 0.0};
+  c.camera_flow.validity = {.noise_grey_levels = 0.0, .max_flow_sd_px = 0.0453, .min_local_snr = 0.0,
+                            .aperture = vision::TextureAperture::kBoth, .max_forward_backward_px = 0.0};
   c.camera_flow.texture_scale = vision::TextureScale{0, 5, false};
   return c;
 }

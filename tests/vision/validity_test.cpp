@@ -111,6 +111,40 @@ TEST(TextureMask, CheckerboardPassesBothApertures) {
   EXPECT_GT(cv::countNonZero(TextureMask(checker, p)), 0.9 * 64 * 64);
 }
 
+// The relative bound: the stripes of the closed form above under noise of 20 grey
+// levels, sd = sqrt(20^2 + 1/12) / sqrt(64 x 40^2 sin^2(pi/8) / 2) = 0.231 px, fail
+// the absolute 0.1 px; they are textured where the measured displacement is long
+// enough that sd <= rel |flow|, and only there; a NaN flow falls back to the
+// absolute bound.
+TEST(TextureMask, RelativeBoundAdmitsWeakTextureUnderLongDisplacements) {
+  const cv::Mat img = Stripes(96, 48, 40.0, 16.0);
+  ValidityParams p;
+  p.noise_grey_levels = 20.0;
+  p.min_local_snr = 0.0;
+  p.aperture = TextureAperture::kHorizontal;
+  const TextureScale patch8{0, 8, false};
+  const cv::Mat sd = PredictedFlowSd(img, p, patch8);
+  const cv::Rect inner(16, 8, 64, 32);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(sd(inner), &lo, &hi);
+  ASSERT_NEAR(lo, 0.231, 0.005);
+  ASSERT_NEAR(hi, 0.231, 0.005);
+  EXPECT_EQ(cv::countNonZero(TextureMask(img, p, patch8)(inner)), 0);
+  p.max_flow_sd_rel = 0.1;
+  const auto flow = [&](float px) { return cv::Mat(img.size(), CV_32FC2, cv::Scalar(0.6 * px, 0.8 * px)); };
+  // |flow| with 0.1 |flow| just above the largest sd: every inner pixel; just below the
+  // smallest: none. Without a flow the mask is the absolute one.
+  EXPECT_EQ(cv::countNonZero(TextureMask(img, p, patch8, flow(static_cast<float>(10.01 * hi)))(inner)),
+            inner.area());
+  EXPECT_EQ(cv::countNonZero(TextureMask(img, p, patch8, flow(static_cast<float>(9.99 * lo)))(inner)), 0);
+  EXPECT_EQ(cv::countNonZero(TextureMask(img, p, patch8)(inner)), 0);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(cv::countNonZero(TextureMask(img, p, patch8, flow(nan))(inner)), 0);
+  EXPECT_THROW(TextureMask(img, p, patch8, cv::Mat(8, 8, CV_32FC2)), std::invalid_argument);
+  p.max_flow_sd_rel = -0.1;
+  EXPECT_THROW(TextureMask(img, p, patch8, flow(1.0f)), std::invalid_argument);
+}
+
 TEST(TextureMask, RejectsBadInput) {
   EXPECT_THROW(TextureMask(cv::Mat(8, 8, CV_8UC3), {}), std::invalid_argument);
   const cv::Mat g(8, 8, CV_8UC1, cv::Scalar(1));
