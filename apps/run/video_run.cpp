@@ -586,8 +586,10 @@ void Summarise(const RotationStats& st, bool vision_derotation, VideoResult* r) 
 void Warn(const VideoResult& r, std::vector<std::string>* w) {
   const vision::SyncConfidence& c = r.offset.confidence;
   // With the stabiliser's orientations the gyro neither derotates nor feeds the
-  // controller: its sync and explained fraction are reported, not warned about.
-  const bool gyro_used = r.derotation != "stabilised";
+  // controller, except on pairs the orientations do not cover: only then are its
+  // sync and explained fraction warned about.
+  const bool gyro_used = r.derotation != "stabilised" ||
+                         (r.image_orientation && r.image_orientation->pairs_not_covered > 0);
   if (const auto& o = r.image_orientation) {
     if (!(o->explained_fraction >= kMinExplainedFraction)) {
       w->push_back(fmt::format("the image orientation ({}) explains {:.1f} % of the flow's rotation (< {:.0f} %)",

@@ -137,6 +137,23 @@ TEST_F(VideoCli, AShortGyroLogProcessesTheCoveredSpanAndSaysSo) {
   EXPECT_GT(j["pairs"].get<int>(), 35);  // ~1.5 s at 29.97 fps.
 }
 
+TEST_F(VideoCli, TheLowRotationCutIsUnsynchronisableAndStrictFails) {
+  // The first 4 s of max-heromode.mp4 (video and telemetry tracks, cut by the ffmpeg
+  // binary): the camera barely turns (0.02 rad/s RMS of flow rotation), so no time
+  // offset can be trusted; the orientations miss the last pair, which the gyro derotates.
+  const std::string v = Out("cut.mov");
+  ASSERT_EQ(std::system(("ffmpeg -v error -y -i '" + kSrc + "/data/gopro/max-heromode.mp4' -map 0:v -map 0:d " +
+                         "-c copy -t 4 -f mov '" + v + "' > /dev/null 2>&1").c_str()),
+            0);
+  const auto r = Run("video --video '" + v + "' --no-overlay --no-progress --out '" + Out("run") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("time offset not synchronisable"));
+  const auto strict = Run("video --video '" + v + "' --no-overlay --no-progress --strict --out '" +
+                          Out("strict") + "'");
+  EXPECT_NE(strict.exit_code, 0);
+  EXPECT_THAT(strict.err, HasSubstr("--strict"));
+}
+
 TEST_F(VideoCli, NoTelemetryAndAutoGyroSaysToPassGyro) {
   const std::string v = Out("video_only.mp4");
   ASSERT_EQ(std::system(("ffmpeg -v error -y -i '" + kVideo + "' -map 0:v -c copy -frames:v 5 '" + v +
