@@ -1,11 +1,9 @@
 // CI smoke test of issue 13: a few generated worlds (development seeds) flown
-// 30 s on the rendered sensor at the defaults must not touch a wall.
-//
-// DISABLED: today's defaults do not pass it. Measured on the test seeds
-// (docs/generalization.md): over the 40 rendered flights of gen:rooms:1001-1030
-// and gen:halls:1001-1010 the first contact came after 1.9-80 s (median 15 s),
-// within 30 s in 32 of them, and none was contact-free in 5 min. Enable it (drop the
-// DISABLED_ prefix) when the controller work of issue 13 makes it pass.
+// 30 s on the rendered sensor at the defaults must not touch a wall. A regression
+// guard, not the benchmark: on the test seeds (docs/generalization.md) the first
+// contact of the 21 of 40 rendered flights that had one came after 6.9-264 s
+// (median 53 s), within 30 s in 8 of them. Minimum clearances here: 0.62, 0.33 and
+// 0.58 m against the 0.2 m radius.
 
 #include "tests/apps/cli_harness.h"
 
@@ -14,7 +12,7 @@ namespace {
 
 class GenSmoke : public CliTest {};
 
-TEST_F(GenSmoke, DISABLED_RenderedThirtySecondsWithoutContact) {
+TEST_F(GenSmoke, RenderedThirtySecondsWithoutContact) {
   int k = 0;
   for (const char* world : {"gen:rooms:1", "gen:rooms:2", "gen:halls:1"}) {
     const fs::path out = dir_ / ("smoke" + std::to_string(k++));
