@@ -4,7 +4,7 @@
 /// cv::FileStorage writes (`%YAML:1.0`, matrices as `!!opencv-matrix` maps of
 /// rows, cols, dt and data), read here with yaml-cpp. OpenCV's own parser is not
 /// used on users' files: fuzzing found it allocating a declared 1e9-row matrix,
-/// throwing std::length_error and looping forever on a 120-byte file.
+/// throwing std::length_error and looping forever on a 101-byte file.
 
 #include <array>
 #include <string>
