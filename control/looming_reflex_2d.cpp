@@ -6,19 +6,9 @@
 #include <vector>
 
 #include "control/format.h"
+#include "control/median.h"
 
 namespace wallflow::control {
-namespace {
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2 == 1) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
-
-}  // namespace
 
 Looming2D MeasureLooming(const CircleFlow& flow, const LoomingReflex2DParams& params) {
   const double lo = params.sector_min_deg * kPi / 180.0;
@@ -32,8 +22,8 @@ Looming2D MeasureLooming(const CircleFlow& flow, const LoomingReflex2DParams& pa
     (a > 0 ? left : right).push_back(L);
   }
   Looming2D out;
-  out.left_per_s = Median(left);
-  out.right_per_s = Median(right);
+  out.left_per_s = left.empty() ? 0.0 : Median(left);
+  out.right_per_s = right.empty() ? 0.0 : Median(right);
   if (left.size() + right.size() < params.min_valid_bearings) return out;
   std::vector<double> both = left;
   both.insert(both.end(), right.begin(), right.end());

@@ -36,22 +36,21 @@ class Reader {
     return node;
   }
 
-  int Int(const YAML::Node& node, const std::string& what) const {
-    if (!node.IsScalar()) Fail(node, what + " must be an integer");
+  /// A scalar of type T; `kind` names it in the error ("an integer").
+  template <typename T>
+  T Scalar(const YAML::Node& node, const std::string& what, const char* kind) const {
+    if (!node.IsScalar()) Fail(node, what + " must be " + kind);
     try {
-      return node.as<int>();
+      return node.as<T>();
     } catch (const YAML::Exception&) {
-      Fail(node, what + " must be an integer, got '" + node.Scalar() + "'");
+      Fail(node, what + " must be " + kind + ", got '" + node.Scalar() + "'");
     }
   }
-
+  int Int(const YAML::Node& node, const std::string& what) const {
+    return Scalar<int>(node, what, "an integer");
+  }
   double Number(const YAML::Node& node, const std::string& what) const {
-    if (!node.IsScalar()) Fail(node, what + " must be a number");
-    try {
-      return node.as<double>();
-    } catch (const YAML::Exception&) {
-      Fail(node, what + " must be a number, got '" + node.Scalar() + "'");
-    }
+    return Scalar<double>(node, what, "a number");
   }
 
   /// The values of an !!opencv-matrix map (rows x cols, row-major) or of a

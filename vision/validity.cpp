@@ -130,8 +130,9 @@ cv::Mat TextureMask(const cv::Mat& grey, const ValidityParams& params, const Tex
     const cv::Vec2f* f = flow_px.ptr<cv::Vec2f>(r);
     std::uint8_t* m = mask.ptr<std::uint8_t>(r);
     for (int c = 0; c < grey.cols; ++c) {
-      const float bound = std::max(abs_bound, rel * std::hypot(f[c][0], f[c][1]));
-      m[c] = s[c] <= bound ? 255 : 0;  // NaN flow: the absolute bound (max keeps it).
+      // A NaN flow leaves the absolute bound alone (the comparison is false).
+      const bool ok = s[c] <= abs_bound || s[c] <= rel * std::hypot(f[c][0], f[c][1]);
+      m[c] = ok ? 255 : 0;
     }
   }
   return mask;

@@ -24,6 +24,7 @@
 #include "apps/io/outputs.h"
 #include "apps/io/plots.h"
 #include "apps/io/progress.h"
+#include "control/median.h"
 
 extern char** environ;
 
@@ -126,12 +127,7 @@ std::vector<Group> GroupResults(const std::vector<BenchResult>& results,
   return groups;
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using control::Median;
 
 /// A summary's number, or NaN when the run failed or the key is absent.
 double SummaryNumber(const BenchResult& r, const char* key) {
