@@ -66,6 +66,10 @@ std::size_t MappedBytes() {
   std::signal(SIGINT, SIG_IGN);
   std::signal(SIGHUP, SIG_IGN);
   std::signal(SIGTERM, SIG_DFL);
+  // A crash kills the child at once, for the parent to report: not through the
+  // handlers the parent installed (a fuzzer's or a sanitizer's would write
+  // their report and artifacts from the child, a Python host's trace back).
+  for (const int sig : {SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT, SIGTRAP}) std::signal(sig, SIG_DFL);
 #ifdef __linux__
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive a parent killed by SIGKILL
 #endif

@@ -55,13 +55,24 @@ TEST(RunInChild, ACrashInTheChildIsAnErrorNamingTheFileAndTheSignal) {
     std::raise(SIGSEGV);
     return "unreachable";
   });
-#if defined(__SANITIZE_ADDRESS__)
-  // AddressSanitizer catches the signal, reports and exits with status 1.
-  EXPECT_THAT(what, AllOf(HasSubstr("some/file.ply"), HasSubstr("without an answer")));
-#else
   EXPECT_THAT(what, AllOf(HasSubstr("some/file.ply"), HasSubstr("crashed"),
                           HasSubstr("signal " + std::to_string(SIGSEGV))));
-#endif
+}
+
+// The parent's crash handler (a fuzzer's, a sanitizer's, a Python host's) does
+// not run in the child: it would report from there, or, as this one, exit as if
+// nothing had crashed.
+TEST(RunInChild, TheParentsCrashHandlersDoNotRunInTheChild) {
+  struct sigaction mine {}, before {};
+  mine.sa_handler = [](int) { ::_exit(42); };
+  sigemptyset(&mine.sa_mask);
+  ASSERT_EQ(::sigaction(SIGBUS, &mine, &before), 0);
+  const std::string what = Fails([]() -> std::string {
+    std::raise(SIGBUS);
+    return "unreachable";
+  });
+  ::sigaction(SIGBUS, &before, nullptr);
+  EXPECT_THAT(what, AllOf(HasSubstr("crashed"), HasSubstr("signal " + std::to_string(SIGBUS))));
 }
 
 TEST(RunInChild, AChildThatExitsWithoutAnAnswerIsAnError) {
