@@ -148,6 +148,13 @@ KbCalibration ReadKbCalibration(const std::string& path) {
   };
   out.width = dimension("image_width", "width");
   out.height = dimension("image_height", "height");
+  if (const YAML::Node r = map["frame_readout_s"]; r.IsDefined() && !r.IsNull()) {
+    const double readout = reader.Number(r, "frame_readout_s");
+    if (!(readout >= 0.0 && readout < 1.0)) {
+      reader.Fail(r, "frame_readout_s must be in [0, 1) s, got " + r.Scalar());
+    }
+    out.readout_s = readout;
+  }
   return out;
 }
 

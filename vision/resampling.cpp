@@ -141,17 +141,17 @@ CircleResampler::CircleResampler(const CameraRig& rig, const CircleResamplerPara
   }
 }
 
-control::CircleFlow CircleResampler::Resample(const PixelFlow& flow, double dt_s,
-                                              const Eigen::Vector3d& w_WB_B) const {
+template <typename Span>
+control::CircleFlow CircleResampler::ResampleWith(const PixelFlow& flow, double dt_s, const Span& span) const {
   CheckFlow(flow, rig_.model, dt_s, "circle resampler");
   const Contiguous data(flow);
   const auto* f = data.flow.ptr<cv::Vec2f>(0);
   const auto* v = data.valid.ptr<std::uint8_t>(0);
-  // Rotation taking C1 rays to B0: R_BC R_C0C1.
-  const Eigen::Matrix3d R_BC0C1 = rig_.R_BC * RotationC1C0(rig_.R_BC, w_WB_B, dt_s).transpose();
   control::CircleFlow out(params_.bearings);
   const std::size_t need =
       std::size_t(std::ceil(params_.min_band_fraction * double(per_bearing_) - 1e-9));
+  Eigen::Matrix3d R_BC0C1;
+  double length_s = dt_s;
   for (std::size_t i = 0; i < out.size(); ++i) {
     double sum = 0.0;
     std::size_t n = 0;
@@ -160,10 +160,13 @@ control::CircleFlow CircleResampler::Resample(const PixelFlow& flow, double dt_s
       const BilinearTaps& t = taps_[idx];
       const auto fk = Gather(t, f, v, params_.min_support);
       if (!fk) continue;
+      span(t.uv, *fk, &R_BC0C1, &length_s);
       const auto g1_B0 = EndRay_B0(rig_, R_BC0C1, t.uv, *fk);
       if (!g1_B0 || std::hypot(g1_B0->x(), g1_B0->y()) == 0.0) continue;
       const double d_alpha = WrapPi(std::atan2(g1_B0->y(), g1_B0->x()) - alpha0_rad_[idx]);
-      sum += d_alpha;
+      // Each sample's rate, in units of the pair's interval (exactly d_alpha for
+      // a global shutter, whose spans are all dt_s long).
+      sum += length_s == dt_s ? d_alpha : d_alpha * (dt_s / length_s);
       ++n;
     }
     const bool ok = n > 0 && n >= need;
@@ -171,6 +174,36 @@ control::CircleFlow CircleResampler::Resample(const PixelFlow& flow, double dt_s
     out.flow_rad_per_s[i] = ok ? sum / (double(n) * dt_s) : 0.0;
   }
   return out;
+}
+
+control::CircleFlow CircleResampler::Resample(const PixelFlow& flow, double dt_s,
+                                              const Eigen::Vector3d& w_WB_B) const {
+  // Rotation taking C1 rays to B0: R_BC R_C0C1.
+  const Eigen::Matrix3d R_BC0C1 = rig_.R_BC * RotationC1C0(rig_.R_BC, w_WB_B, dt_s).transpose();
+  return ResampleWith(flow, dt_s, [&](const Eigen::Vector2d&, const Eigen::Vector2d&, Eigen::Matrix3d* R,
+                                      double* length_s) {
+    *R = R_BC0C1;
+    *length_s = dt_s;
+  });
+}
+
+control::CircleFlow CircleResampler::Resample(const PixelFlow& flow, double dt_s,
+                                              const RollingShutter& shutter) const {
+  CheckFlow(flow, rig_.model, dt_s, "circle resampler");
+  if (!(shutter.readout_s >= 0.0 && shutter.readout_s < dt_s)) {
+    throw std::invalid_argument("circle resampler: the rolling shutter's readout must be in [0, dt = " +
+                                std::to_string(dt_s) + ") s, got " + std::to_string(shutter.readout_s));
+  }
+  if (!shutter.rate_B) throw std::invalid_argument("circle resampler: a rolling shutter needs rate_B");
+  const double per_row_s = shutter.readout_s / rig_.model.height();
+  const double middle = 0.5 * rig_.model.height();
+  return ResampleWith(flow, dt_s, [&](const Eigen::Vector2d& uv, const Eigen::Vector2d& f, Eigen::Matrix3d* R,
+                                      double* length_s) {
+    const double a = (uv.y() - middle) * per_row_s;
+    const double b = dt_s + (uv.y() + f.y() - middle) * per_row_s;
+    *length_s = b - a;
+    *R = rig_.R_BC * RotationC1C0(rig_.R_BC, shutter.rate_B(a, b), b - a).transpose();
+  });
 }
 
 SphereResampler::SphereResampler(const CameraRig& rig, const SphereResamplerParams& params)

@@ -30,6 +30,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -49,6 +50,19 @@ struct CircleResamplerParams {
   int azimuth_subsamples = 1;         ///< Azimuths per bearing, spread evenly over its cell (>= 1).
   double min_support = 0.75;          ///< Valid bilinear weight needed per sample, (0, 1].
   double min_band_fraction = 0.5;     ///< Valid samples needed per bearing, (0, 1].
+};
+
+/// The row timing of a rolling-shutter sensor, for CircleResampler::Resample.
+/// Image row y (pixels, continuous, 0 at the top edge) is exposed at the
+/// frame's time plus (y / height - 1/2) readout_s: the frame's time is that of
+/// its middle row. A sample seen at uv in frame 0 and at uv + f in frame 1 thus
+/// spans [t0 + s0, t1 + s1], s0 = shift(uv.y), s1 = shift(uv.y + f.y), and the
+/// body turned by rate_B(s0, dt + s1) (rad/s, its mean over [t0 + a, t0 + b]
+/// for rate_B(a, b)) over that span's length. readout_s = 0 is a global
+/// shutter.
+struct RollingShutter {
+  double readout_s = 0.0;
+  std::function<Eigen::Vector3d(double a_s, double b_s)> rate_B;
 };
 
 /// Precomputed bilinear taps of one image point.
@@ -74,6 +88,13 @@ class CircleResampler {
   control::CircleFlow Resample(const PixelFlow& flow, double dt_s,
                                const Eigen::Vector3d& w_WB_B = Eigen::Vector3d::Zero()) const;
 
+  /// As above for a rolling-shutter sensor: each sample is derotated with the
+  /// body's rotation over its own span (RollingShutter) and its azimuth change
+  /// divided by that span's length. The circle's rates are then those at the
+  /// middle row's time. Throws std::invalid_argument, as above, and for a
+  /// readout_s that is negative, not finite or not below dt_s, or no rate_B.
+  control::CircleFlow Resample(const PixelFlow& flow, double dt_s, const RollingShutter& shutter) const;
+
   const CircleResamplerParams& params() const { return params_; }
   /// Where sample k of bearing i sits in the image (k over band rows x subsamples).
   const BilinearTaps& taps(std::size_t bearing, std::size_t k) const {
@@ -87,6 +108,11 @@ class CircleResampler {
   std::size_t per_bearing_ = 1;
   std::vector<BilinearTaps> taps_;
   std::vector<double> alpha0_rad_;  ///< Exact azimuth of each sample's ray.
+
+  /// The circle from the flow; span(uv, f, &R_BC0C1, &length_s) gives each
+  /// sample's rotation (C1 rays to B0) and span length.
+  template <typename Span>
+  control::CircleFlow ResampleWith(const PixelFlow& flow, double dt_s, const Span& span) const;
 };
 
 /// Parameters of SphereResampler.

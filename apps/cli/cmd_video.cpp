@@ -18,7 +18,7 @@ namespace {
 
 struct VideoArgs {
   std::string config, video, camera = "auto", gyro = "auto", gyro_axes, derotation = "auto", level = "auto",
-                          time_offset = "auto", offset_search = "1", flow = "dis-fast", bearings = "80",
+                          time_offset = "auto", rolling_shutter = "auto", offset_search = "1", flow = "dis-fast", bearings = "80",
                           side = "auto", mu_ref, max_frames = "0", out;
   bool no_overlay = false, no_progress = false, strict = false;
 };
@@ -54,6 +54,11 @@ void Run(const VideoArgs& a) {
   }
   if (a.time_offset != "auto") {
     c.time_offset_s = loop::ParseFinite(a.time_offset, "--time-offset");
+  }
+  if (a.rolling_shutter == "off") {
+    c.rolling_shutter_s = 0.0;
+  } else if (a.rolling_shutter != "auto") {
+    c.rolling_shutter_s = loop::ParseFinite(a.rolling_shutter, "--rolling-shutter");
   }
   c.offset_search_s = loop::ParseFinite(a.offset_search, "--offset-search");
   if (!(c.offset_search_s >= 0)) {
@@ -134,6 +139,11 @@ Example: wallflow video --video data/gopro/karma.mp4 --out runs/karma
                   "per-frame orientations CORI, IORI in the telemetry); vision (the rotation fitted\n"
                   "to each pair's flow); auto (stabilised when the telemetry has CORI and IORI,\n"
                   "else vision when the footage is stabilised, else gyro)")
+      ->capture_default_str();
+  sub->add_option("--rolling-shutter", a->rolling_shutter,
+                  "Sensor readout time of a frame, top row to bottom (s): each bearing is derotated\n"
+                  "with the rotation over its own rows' exposure times; off; or auto: with gyro\n"
+                  "derotation the telemetry's SROT, else the camera file's frame_readout_s")
       ->capture_default_str();
   sub->add_option("--level", a->level,
                   "auto: the circle of bearings in the world's horizontal plane, the body levelled by\n"

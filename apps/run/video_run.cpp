@@ -26,6 +26,7 @@
 #include "apps/sim/rendered_sensor.h"
 #include "apps/io/video_overlay.h"
 #include "apps/io/video_reader.h"
+#include "vision/calibration_file.h"
 #include "vision/flow_estimator.h"
 
 namespace wallflow::loop {
@@ -95,6 +96,10 @@ void CheckOptions(const VideoConfig& config) {
   if (config.gyro.empty()) throw std::invalid_argument("--gyro: required (a CSV t_s,c0,c1,c2, or auto)");
   if (config.time_offset_s && !std::isfinite(*config.time_offset_s)) {
     throw std::invalid_argument("--time-offset: must be finite");
+  }
+  if (config.rolling_shutter_s && !(*config.rolling_shutter_s >= 0 && *config.rolling_shutter_s < 1)) {
+    throw std::invalid_argument(fmt::format("--rolling-shutter: the readout must be in [0, 1) s, got {:.6g}",
+                                            *config.rolling_shutter_s));
   }
   if (!std::isfinite(config.offset_center_s) || !std::isfinite(config.offset_search_s) ||
       !(config.offset_search_s >= 0)) {
@@ -394,6 +399,36 @@ std::string DetectStabilisation(const VideoInputs& in, const VideoResult& r) {
   return "";
 }
 
+/// The rolling shutter to derotate with (VideoConfig::rolling_shutter_s).
+VideoResult::RollingShutter ResolveRollingShutter(const VideoConfig& config, const VideoInputs& in,
+                                                  Derotation derotation) {
+  VideoResult::RollingShutter rs;
+  if (config.rolling_shutter_s) {
+    rs.readout_s = *config.rolling_shutter_s;
+    rs.source = rs.readout_s > 0 ? "--rolling-shutter" : "off (--rolling-shutter off)";
+    return rs;
+  }
+  if (derotation != Derotation::kGyro) {
+    rs.source = derotation == Derotation::kVision ? "none: derotated with the flow's own rotation"
+                                                  : "none: the stabiliser re-timed the rows it warped";
+    return rs;
+  }
+  if (in.telemetry && in.telemetry->readout_s) {
+    rs.readout_s = *in.telemetry->readout_s;
+    rs.source = "telemetry SROT";
+    return rs;
+  }
+  if (in.camera.rfind("kb:", 0) == 0) {
+    if (const auto readout = vision::ReadKbCalibration(in.camera.substr(3)).readout_s; readout && *readout > 0) {
+      rs.readout_s = *readout;
+      rs.source = "camera file frame_readout_s";
+      return rs;
+    }
+  }
+  rs.source = "none: readout unknown (no SROT in the telemetry, no frame_readout_s for the camera)";
+  return rs;
+}
+
 /// Accumulated over pass 2: the rotation before and after derotation.
 struct RotationStats {
   double before = 0, after = 0, turn_before = 0, turn_after = 0;
@@ -422,6 +457,38 @@ double FlowToGyroScale(const vision::OffsetProblem& p, const vision::GyroLog& gy
     den += w.dot(p.fits[k].H * w);
   }
   return den > 0 ? num / den : std::numeric_limits<double>::quiet_NaN();
+}
+
+/// flow_to_gyro_scale_C: s minimising sum_k J_k(diag(s) w_gyro,k), i.e.
+/// (sum_k D_k H_k D_k) s = sum_k D_k b_k with D_k = diag(w_gyro,k), solved on the
+/// axes the clip turns about (NaN on the others).
+Eigen::Vector3d FlowToGyroScalePerAxis(const vision::OffsetProblem& p, const vision::GyroLog& gyro, double offset) {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < p.fits.size(); ++k) {
+    if (!p.fits[k].ok) continue;
+    const Eigen::Vector3d w = gyro.MeanRate(p.t0_s[k] + offset, p.t1_s[k] + offset);
+    const Eigen::Matrix3d D = w.asDiagonal();
+    A += D * p.fits[k].H * D;
+    y += D * p.fits[k].b;
+  }
+  Eigen::Vector3d s = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const double largest = A.diagonal().maxCoeff();
+  std::vector<int> axes;
+  for (int i = 0; i < 3; ++i) {
+    if (largest > 0 && A(i, i) >= 1e-6 * largest) axes.push_back(i);
+  }
+  const int n = static_cast<int>(axes.size());
+  if (n == 0) return s;
+  Eigen::MatrixXd a(n, n);
+  Eigen::VectorXd r(n);
+  for (int i = 0; i < n; ++i) {
+    r(i) = y(axes[i]);
+    for (int j = 0; j < n; ++j) a(i, j) = A(axes[i], axes[j]);
+  }
+  const Eigen::VectorXd x = a.ldlt().solve(r);
+  for (int i = 0; i < n; ++i) s(axes[i]) = x(i);
+  return s;
 }
 
 /// 1 - sum_k J_k(w_k) / sum_k J_k(0) over the pairs with a fit that rate(k, &w) gives a rate for.
@@ -513,13 +580,36 @@ void ControlPass(const VideoConfig& config, const vision::CameraRig& rig, const 
     s.t_s = rec.t1_s;
     s.dt_s = rec.t1_s - rec.t0_s;
     const Eigen::Vector3d gyro_C = gyro.MeanRate(rec.t0_s + offset, rec.t1_s + offset);
-    Eigen::Vector3d w_C = vision_derotation && fit.ok ? fit.w_fit_C : gyro_C;
-    if (orientation) {
-      const double a = rec.t0_s + orientation_offset_s, b = rec.t1_s + orientation_offset_s;
-      if (orientation->Covers(a, b)) w_C = orientation->MeanRate(a, b);
-    }
+    // The pair's rotation: the image's orientation where it covers the pair, else
+    // the pair's own fit with vision derotation, else the gyro.
+    const double o_off = orientation_offset_s;
+    const vision::OrientationLog* image =
+        orientation && orientation->Covers(rec.t0_s + o_off, rec.t1_s + o_off) ? orientation : nullptr;
+    const bool fitted = !image && vision_derotation && fit.ok;
+    const Eigen::Vector3d w_C = image ? image->MeanRate(rec.t0_s + o_off, rec.t1_s + o_off)
+                                : fitted ? fit.w_fit_C
+                                         : gyro_C;
     s.gyro_w_WB_B = rig.R_BC * gyro_C;
-    const control::CircleFlow circle = resampler.Resample(sparse, s.dt_s, rig.R_BC * w_C);
+    const control::CircleFlow circle = [&] {
+      const double readout = result->rolling_shutter.readout_s;
+      const Eigen::Vector3d w_B = rig.R_BC * w_C;
+      if (!(readout > 0)) return resampler.Resample(sparse, s.dt_s, w_B);
+      if (fitted) {
+        return resampler.Resample(sparse, s.dt_s, vision::RollingShutter{readout, [&](double, double) { return w_B; }});
+      }
+      // Every tap's span lies within half a readout of the pair's.
+      const double from = rec.t0_s - 0.5 * readout, to = rec.t1_s + 0.5 * readout;
+      const auto rows_timed = [&](const auto& log, double log_offset) {
+        const auto rate_B = [&](double a, double b) -> Eigen::Vector3d {
+          return rig.R_BC * log.MeanRate(rec.t0_s + log_offset + a, rec.t0_s + log_offset + b);
+        };
+        return resampler.Resample(sparse, s.dt_s, vision::RollingShutter{readout, rate_B});
+      };
+      if (image && image->Covers(from + o_off, to + o_off)) return rows_timed(*image, o_off);
+      if (!image && gyro.Covers(from + offset, to + offset)) return rows_timed(gyro, offset);
+      ++result->rolling_shutter.pairs_not_covered;
+      return resampler.Resample(sparse, s.dt_s, w_B);
+    }();
     // The speed is not known from a clip; the estimator's dead reckoning of mu = v / d is
     // the same for any v (d and the arc scale together), so a nominal 1 m/s stands in.
     constexpr double kNominalSpeed_m_per_s = 1.0;
@@ -741,6 +831,9 @@ void WriteSummary(const VideoConfig& config, const VideoInputs& in, const vision
   j["time_offset"] = OffsetJson(r.offset);
   j["stabilisation"] = r.stabilisation.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(r.stabilisation);
   j["derotation"] = r.derotation;
+  j["rolling_shutter"] = {{"readout_s", r.rolling_shutter.readout_s},
+                          {"source", r.rolling_shutter.source},
+                          {"pairs_not_covered", r.rolling_shutter.pairs_not_covered}};
   if (const auto& o = r.image_orientation) {
     nlohmann::ordered_json oj;
     oj["source"] = o->source;
@@ -763,6 +856,8 @@ void WriteSummary(const VideoConfig& config, const VideoInputs& in, const vision
   j["turning_rms_rotation_after_rad_per_s"] = r.turning_rms_after_rad_per_s;
   j["turning_reduction_factor"] = NumberOrNull(r.turning_reduction_factor);
   j["flow_to_gyro_scale"] = NumberOrNull(r.flow_to_gyro_scale);
+  j["flow_to_gyro_scale_C"] = {NumberOrNull(r.flow_to_gyro_scale_C.x()), NumberOrNull(r.flow_to_gyro_scale_C.y()),
+                               NumberOrNull(r.flow_to_gyro_scale_C.z())};
   j["gyro_rotation_rms_rad_per_s"] = r.gyro_rotation_rms_rad_per_s;
   j["pairs_with_flow_fraction"] = static_cast<double>(r.pairs_with_flow) / n;
   j["mean_q"] = mean_q / n;
@@ -877,6 +972,7 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   result.gyro_axes = axes.spec;
   const vision::GyroLog gyro = in.raw_gyro->Mapped(axes);
   result.flow_to_gyro_scale = FlowToGyroScale(pass.problem, gyro, result.offset.offset_s);
+  result.flow_to_gyro_scale_C = FlowToGyroScalePerAxis(pass.problem, gyro, result.offset.offset_s);
   result.gyro_rotation_rms_rad_per_s = GyroRotationRms(pass.problem, gyro, result.offset.offset_s);
   result.stabilisation = DetectStabilisation(in, result);
   Derotation derotation = config.derotation;
@@ -889,6 +985,12 @@ VideoResult RunVideo(const VideoConfig& config, const OutputDir& out) {
   result.derotation = derotation == Derotation::kVision       ? "vision"
                       : derotation == Derotation::kStabilised ? "stabilised"
                                                               : "gyro";
+  result.rolling_shutter = ResolveRollingShutter(config, in, derotation);
+  if (result.fps > 0 && !(result.rolling_shutter.readout_s < 1.0 / result.fps)) {
+    throw std::invalid_argument(fmt::format("--rolling-shutter: a readout of {:.6g} s is not shorter than the "
+                                            "frame interval of '{}' ({:.6g} s)",
+                                            result.rolling_shutter.readout_s, config.video, 1.0 / result.fps));
+  }
   const vision::OrientationLog* orientation = nullptr;
   if (derotation == Derotation::kStabilised) {
     orientation = &*in.image_orientation;

@@ -74,6 +74,12 @@ struct VideoConfig {
   /// the telemetry's ORIN/STNM for embedded gyro, kGoProHero5GyroAxes for a CSV.
   std::string gyro_axes;
   Derotation derotation = Derotation::kAuto;
+  /// The rolling shutter's readout time of a frame (s, top row to bottom row,
+  /// vision::RollingShutter), or nullopt (auto): with gyro derotation, the
+  /// telemetry's SROT, else the camera file's frame_readout_s, else none;
+  /// with the stabiliser's or the flow's rotation, none (a stabiliser re-times
+  /// the rows it warps; the flow's own fit has no row timing). 0 turns it off.
+  std::optional<double> rolling_shutter_s;
   /// Log time minus video time (s); nullopt: estimate it (EstimateTimeOffset).
   std::optional<double> time_offset_s;
   /// Auto offset: search offsets within +-offset_search_s of offset_center_s,
@@ -163,6 +169,14 @@ struct VideoResult {
     std::size_t pairs_not_covered = 0;
   };
   std::optional<ImageOrientation> image_orientation;
+  /// The rolling shutter the circle was derotated with: readout 0 when none,
+  /// where the value came from (or why none), and the pairs whose gyro log did
+  /// not cover their rows' spans (derotated as a global shutter).
+  struct RollingShutter {
+    double readout_s = 0.0;
+    std::string source;
+    std::size_t pairs_not_covered = 0;
+  } rolling_shutter;
   /// Why stabilisation was detected ("telemetry EISE", "flow"), empty if not.
   std::string stabilisation;
   /// Video time span processed (the gyro log may cover less than the clip).
@@ -185,6 +199,12 @@ struct VideoResult {
   /// than the gyro. 1 when the camera model's angular scale is right; a focal
   /// length too long by x % shows as s ~ 1 - x/100 (near the optical axis).
   double flow_to_gyro_scale = 0.0;
+  /// The same scale per camera axis (x_C forward: roll, y_C left: pitch, z_C up:
+  /// yaw), s_i minimising sum_k J_k(diag(s) w_gyro,k); NaN on an axis the clip
+  /// does not turn about (its part of sum_k diag(w) H diag(w) below 1e-6 of the
+  /// largest). A focal length error scales pitch and yaw, not roll; a gyro
+  /// scale error every axis.
+  Eigen::Vector3d flow_to_gyro_scale_C = Eigen::Vector3d::Zero();
   double gyro_rotation_rms_rad_per_s = 0.0;  ///< RMS of the gyro's rate over pairs with a fit.
   /// Wall time of the run and of its stages (pass 1: decoding and flow, overlapped;
   /// the axis and offset search; pass 2: control and the overlay), and the flow's

@@ -86,10 +86,34 @@ TEST_F(VideoCli, BadOptions) {
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--flow nosuch"), {"nosuch"});
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--level sideways"), {"--level"});
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--derotation spin"), {"--derotation"});
+  ExpectFailure(Args(kVideo, kCamera, kGyro, "--rolling-shutter slow"), {"--rolling-shutter"});
+  ExpectFailure(Args(kVideo, kCamera, kGyro, "--rolling-shutter -0.01"), {"--rolling-shutter", "[0, 1) s"});
+  // karma is 29.97 fps: a readout longer than the frame interval is not a rolling shutter.
+  ExpectFailure(Args(kVideo, kCamera, kGyro, "--rolling-shutter 0.04"), {"--rolling-shutter", "frame interval"});
   // karma's HERO5 records no orientations: asked for, they are an error naming the option.
   ExpectFailure(Args(kVideo, kCamera, kGyro, "--derotation stabilised"), {"--derotation stabilised", "CORI"});
 }
 
+
+// The readout: from the shipped HERO5 calibration (gyroflow's 16.68 ms) with gyro
+// derotation, none for a camera file without one, and off when asked.
+TEST_F(VideoCli, RollingShutterReadoutFromTheCameraFile) {
+  const auto readout = [&](const std::string& extra) {
+    const std::string out = Out("rs" + std::to_string(std::hash<std::string>{}(extra)));
+    const auto r = Run("video --video '" + kVideo + "' --time-offset 0 --max-frames 4 --no-overlay " + extra +
+                       " --out '" + out + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(Slurp(out + "/summary.json"))["rolling_shutter"];
+  };
+  const auto shipped = readout("");
+  EXPECT_EQ(shipped["readout_s"], 0.01668333);
+  EXPECT_EQ(shipped["source"], "camera file frame_readout_s");
+  // At offset 0 the first pair's top rows were exposed before the log's first sample.
+  EXPECT_EQ(shipped["pairs_not_covered"], 1);
+  EXPECT_EQ(readout("--rolling-shutter off")["readout_s"], 0.0);
+  EXPECT_EQ(readout("--rolling-shutter 0.01")["readout_s"], 0.01);
+  EXPECT_THAT(readout("--camera '" + kCamera + "'")["source"].get<std::string>(), HasSubstr("readout unknown"));
+}
 
 TEST_F(VideoCli, EmbeddedTelemetryCameraAndAxesByDefault) {
   // No --camera, --gyro or --gyro-axes: the MAX clip's own GPMF track and settings choose.
@@ -105,6 +129,7 @@ TEST_F(VideoCli, EmbeddedTelemetryCameraAndAxesByDefault) {
   // The file records the stabiliser's orientations: the image's own rotation derotates,
   // and the body is levelled by the image's gravity.
   EXPECT_EQ(j["derotation"], "stabilised");
+  EXPECT_EQ(j["rolling_shutter"]["readout_s"], 0.0);  // The telemetry's SROT is not applied to warped rows.
   EXPECT_THAT(j["image_orientation"]["source"].get<std::string>(), HasSubstr("(CORI, IORI)"));
   EXPECT_EQ(j["image_orientation"]["samples"], 316);
   EXPECT_THAT(j["body_frame"].get<std::string>(), HasSubstr("(GRAV, IORI)"));

@@ -29,6 +29,7 @@ class CalibrationFile : public worlds::testing::SceneFiles {
 TEST_F(CalibrationFile, ReadsWhatOpenCvWritesInDoubleAndFloat) {
   for (const int depth : {CV_64F, CV_32F}) {
     const std::string path = (dir_ / "cv.yaml").string();
+    const double readout_s = 0.01668333;
     cv::Mat K = (cv::Mat_<double>(3, 3) << 300.5, 0, 320.25, 0, 301.75, 240.125, 0, 0, 1);
     cv::Mat D = (cv::Mat_<double>(4, 1) << 0.0646075465208, 0.0391396475566, -0.0413736718562,
                  0.0148987895171);
@@ -37,9 +38,10 @@ TEST_F(CalibrationFile, ReadsWhatOpenCvWritesInDoubleAndFloat) {
     {
       cv::FileStorage fs(path, cv::FileStorage::WRITE);
       fs << "image_width" << 848 << "image_height" << 480 << "camera_matrix" << K
-         << "distortion_coefficients" << D;
+         << "distortion_coefficients" << D << "frame_readout_s" << readout_s;
     }
     const KbCalibration c = ReadKbCalibration(path);
+    EXPECT_EQ(c.readout_s, readout_s);
     EXPECT_EQ(c.width, 848);
     EXPECT_EQ(c.height, 480);
     // OpenCV writes floats with 9 significant digits, doubles with 17: either
@@ -75,6 +77,7 @@ TEST_F(CalibrationFile, AcceptsFlatListsAndTheShortDimensionKeys) {
   EXPECT_EQ(c.cx, 32);
   EXPECT_EQ(c.cy, 24);
   EXPECT_EQ(c.k[3], 4);
+  EXPECT_FALSE(c.readout_s.has_value());
 }
 
 TEST_F(CalibrationFile, ErrorsNameTheFileAndTheLine) {
@@ -105,6 +108,11 @@ TEST_F(CalibrationFile, ErrorsNameTheFileAndTheLine) {
                          "distortion_coefficients: [ 0, 0, 0 ]\n"),
          ":2: distortion_coefficients must hold 4 values k1..k4");
   expect(Write("bad.yaml", "camera_matrix: [ 1, 0\n"), ":2: malformed YAML");
+  const std::string complete = "camera_matrix: [ 1, 0, 2, 0, 1, 3, 0, 0, 1 ]\n"
+                               "distortion_coefficients: [ 0, 0, 0, 0 ]\nimage_width: 4\nimage_height: 4\n";
+  expect(Write("r.yaml", complete + "frame_readout_s: -0.01\n"), ":5: frame_readout_s must be in [0, 1) s, got -0.01");
+  expect(Write("r.yaml", complete + "frame_readout_s: .nan\n"), ":5: frame_readout_s must be in [0, 1) s");
+  expect(Write("r.yaml", complete + "frame_readout_s: fast\n"), ":5: frame_readout_s must be a number, got 'fast'");
   expect(Write("list.yaml", "- 1\n- 2\n"), ":1: a calibration must be a mapping");
   expect(Write("nul.yaml", std::string("image_width: 1\0", 15)), ": a NUL byte");
   expect((dir_ / "absent.yaml").string(), ": no such file");

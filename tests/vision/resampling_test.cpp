@@ -6,7 +6,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "control/single_wall.h"
 #include "synthetic_flow.h"
@@ -126,6 +128,72 @@ TEST(CircleResampler, DerotatesInRaySpaceUnderCombinedMotion) {
   }
 }
 
+// Rolling shutter. A fisheye looking left, tilted down and rolled 30 degrees
+// about its optical axis, so that the circle's samples lie on rows up to
+// about 60 apart; a 16.7 ms readout over 200 rows and a 30 fps pair.
+CameraRig RolledFisheye() {
+  CameraRig rig{CameraModel::Parse("fisheye:200x200:180:equidistant"), testing::LeftLookingR_BC()};
+  const double roll = 30.0 * kPi / 180.0;
+  Eigen::Matrix3d R_x;
+  R_x << 1, 0, 0, 0, std::cos(roll), -std::sin(roll), 0, std::sin(roll), std::cos(roll);
+  rig.R_BC = rig.R_BC * R_x;
+  return rig;
+}
+constexpr double kReadout_s = 0.0167, kPair_s = 1.0 / 30;
+
+// Points at infinity under a rate that changes fast (0.5 rad/s + 10 rad/s^2 t,
+// about a fixed tilted axis): derotating every sample with the rotation over
+// its own span leaves nothing; one rate for the whole pair leaves the change
+// of rate across the rows.
+TEST(CircleResampler, RollingShutterDerotationRemovesARotationThatVariesAcrossRows) {
+  const CameraRig rig = RolledFisheye();
+  const Eigen::Vector3d u = Eigen::Vector3d(0.2, -0.3, 0.9).normalized();
+  const double w0 = 0.5, acc = 10.0;
+  const auto mean_rate = [&](double a, double b) -> Eigen::Vector3d { return u * (w0 + acc * 0.5 * (a + b)); };
+  const PixelFlow flow = testing::RollingShutterFlow(rig, std::numeric_limits<double>::infinity(),
+                                                     Eigen::Vector3d::Zero(), u, w0, acc, kPair_s, kReadout_s);
+  const CircleResampler resampler(rig, {});
+  const control::CircleFlow rolling = resampler.Resample(flow, kPair_s, RollingShutter{kReadout_s, mean_rate});
+  const control::CircleFlow global = resampler.Resample(flow, kPair_s, mean_rate(0.0, kPair_s));
+  int valid = 0;
+  double worst_global = 0.0;
+  for (std::size_t i = 0; i < rolling.size(); ++i) {
+    ASSERT_EQ(rolling.valid[i], global.valid[i]);
+    if (!rolling.valid[i]) continue;
+    ++valid;
+    EXPECT_NEAR(rolling.flow_rad_per_s[i], 0.0, 1e-3) << "alpha=" << rolling.grid.alpha_rad(i);
+    worst_global = std::max(worst_global, std::abs(global.flow_rad_per_s[i]));
+  }
+  EXPECT_GE(valid, 20);
+  EXPECT_GT(worst_global, 0.02);
+}
+
+// A translation past the left wall with no rotation: each sample's azimuth
+// change over its own span, divided by that span, is the single wall's flow
+// (to the finite displacement's second order, mu^2 dt ~ 8e-3 rad/s).
+TEST(CircleResampler, RollingShutterKeepsTheTranslationalFlow) {
+  const CameraRig rig = RolledFisheye();
+  const PixelFlow flow = testing::RollingShutterFlow(rig, kWall_m, kV_WB_B, Eigen::Vector3d::UnitZ(), 0.0, 0.0,
+                                                     kPair_s, kReadout_s);
+  const auto no_rate = [](double, double) -> Eigen::Vector3d { return Eigen::Vector3d::Zero(); };
+  EXPECT_GE(ValidBearingsOnTheLeftWall(CircleResampler(rig, {}).Resample(flow, kPair_s, RollingShutter{kReadout_s, no_rate}),
+                                       1e-2),
+            20);
+}
+
+// Readout 0 is the global shutter, bit for bit.
+TEST(CircleResampler, ZeroReadoutIsTheGlobalShutter) {
+  const CameraRig rig = RolledFisheye();
+  const Eigen::Vector3d w(0.1, -0.2, 0.7);
+  const PixelFlow flow = LeftWallFlow(rig, kWall_m, kV_WB_B, w, kPair_s);
+  const CircleResampler resampler(rig, {});
+  const auto constant = [&](double, double) { return w; };
+  const control::CircleFlow a = resampler.Resample(flow, kPair_s, w);
+  const control::CircleFlow b = resampler.Resample(flow, kPair_s, RollingShutter{0.0, constant});
+  EXPECT_EQ(a.valid, b.valid);
+  EXPECT_EQ(a.flow_rad_per_s, b.flow_rad_per_s);
+}
+
 // Sphere: the tangent flow at each grid ray is TranslationalFlow(g, range, v).
 TEST(SphereResampler, ReproducesTheAnalyticTangentFlow) {
   for (const char* spec : {"equirect:512x256", "fisheye:400x400:180:equidistant"}) {
@@ -185,6 +253,14 @@ TEST(CircleResampler, RejectsBadParamsAndInputs) {
   PixelFlow g{cv::Mat(16, 64, CV_32FC2, cv::Scalar(0, 0)), cv::Mat(16, 64, CV_8UC1, cv::Scalar(255))};
   EXPECT_THAT([&] { r.Resample(g, 0.1); },
               ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("64x16")));
+  const auto zero = [](double, double) -> Eigen::Vector3d { return Eigen::Vector3d::Zero(); };
+  for (const double readout : {-0.01, 0.1, std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_THAT([&] { r.Resample(f, 0.1, RollingShutter{readout, zero}); },
+                ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("readout")))
+        << readout;
+  }
+  EXPECT_THAT([&] { r.Resample(f, 0.1, RollingShutter{0.01, {}}); },
+              ::testing::ThrowsMessage<std::invalid_argument>(::testing::HasSubstr("rate_B")));
 }
 
 }  // namespace

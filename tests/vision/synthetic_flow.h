@@ -86,6 +86,59 @@ inline Eigen::Matrix3d LeftLookingR_BC() {
   return R_BC;
 }
 
+/// Exact pixel flow of a rolling-shutter camera (vision::RollingShutter's row
+/// timing: row y exposed at (y / height - 1/2) readout_s after the frame's
+/// time, the first frame's at t = 0, the second's at dt_s) on a body that
+/// starts at the origin of the world W = B(0), moves at v_W and turns about
+/// the fixed unit axis u_B by theta(t) = w0 t + acc t^2 / 2. The scene is the
+/// left wall y_W = wall_distance_m, or points at infinity everywhere when it
+/// is infinite. The second row is found by fixed-point iteration (its time
+/// depends on it). Pixels without a ray or whose point leaves the image are
+/// invalid.
+inline PixelFlow RollingShutterFlow(const CameraRig& rig, double wall_distance_m, const Eigen::Vector3d& v_W,
+                                    const Eigen::Vector3d& u_B, double w0_rad_per_s, double acc_rad_per_s2,
+                                    double dt_s, double readout_s) {
+  const CameraModel& cam = rig.model;
+  const Eigen::Matrix3d R_CB = rig.R_BC.transpose();
+  const double H = cam.height();
+  const auto shift = [&](double y) { return (y / H - 0.5) * readout_s; };
+  // R_WB(t) = R_B(0)B(t) = exp([u] theta(t)) (RodriguesR_B1B0 gives its transpose).
+  const auto R_BW = [&](double t) {
+    return RodriguesR_B1B0(u_B, w0_rad_per_s * t + 0.5 * acc_rad_per_s2 * t * t);
+  };
+  PixelFlow f;
+  f.flow_px_per_frame = cv::Mat(cam.height(), cam.width(), CV_32FC2, cv::Scalar(0, 0));
+  f.valid = cv::Mat(cam.height(), cam.width(), CV_8UC1, cv::Scalar(0));
+  for (int r = 0; r < cam.height(); ++r) {
+    for (int c = 0; c < cam.width(); ++c) {
+      const Eigen::Vector2d uv0(c + 0.5, r + 0.5);
+      const auto g_C = cam.PixelToRay(uv0);
+      if (!g_C) continue;
+      const double a = shift(uv0.y());
+      const Eigen::Vector3d g_W = R_BW(a).transpose() * (rig.R_BC * *g_C);
+      const bool at_infinity = !std::isfinite(wall_distance_m);
+      if (!at_infinity && !(g_W.y() > 1e-9)) continue;
+      const Eigen::Vector3d p_a = v_W * a;
+      const Eigen::Vector3d X_W = at_infinity ? g_W : Eigen::Vector3d(p_a + (wall_distance_m - p_a.y()) / g_W.y() * g_W);
+      Eigen::Vector2d uv1 = uv0;
+      bool seen = true;
+      for (int it = 0; it < 12 && seen; ++it) {
+        const double b = dt_s + shift(uv1.y());
+        const Eigen::Vector3d d_W = at_infinity ? X_W : Eigen::Vector3d(X_W - v_W * b);
+        const auto next = cam.RayToPixel(R_CB * (R_BW(b) * d_W));
+        seen = next.has_value();
+        if (seen) uv1 = *next;
+      }
+      if (!seen) continue;
+      double du = uv1.x() - uv0.x();
+      if (cam.wraps_horizontally()) du -= cam.width() * std::round(du / cam.width());
+      f.flow_px_per_frame.at<cv::Vec2f>(r, c) = cv::Vec2f(float(du), float(uv1.y() - uv0.y()));
+      f.valid.at<std::uint8_t>(r, c) = 255;
+    }
+  }
+  return f;
+}
+
 /// Camera rigs covering every camera model, each placed so that it sees part
 /// of the left wall (fisheyes and the pinhole look left and a little down).
 inline std::vector<CameraRig> AllRigs() {
