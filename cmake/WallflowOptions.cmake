@@ -14,11 +14,15 @@ if(WALLFLOW_FUZZ)
     message(FATAL_ERROR "WALLFLOW_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14)")
   endif()
   # Coverage instrumentation for libFuzzer in every wallflow object; the fuzz
-  # executables add -fsanitize=fuzzer (its main) at link time.
+  # executables add -fsanitize=fuzzer (its main) at link time. The sanitizers
+  # beside it: ASan and UBSan unless set (UBSan alone for a long run of a target
+  # whose time goes into fork(), which ASan's shadow memory makes slow).
+  set(WALLFLOW_FUZZ_SANITIZERS "address,undefined" CACHE STRING
+      "Sanitizers of the fuzz build, as -fsanitize= takes them")
   target_compile_options(wallflow_build_flags INTERFACE
-    -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fsanitize=fuzzer-no-link,${WALLFLOW_FUZZ_SANITIZERS} -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
-  target_link_options(wallflow_build_flags INTERFACE -fsanitize=address,undefined)
+  target_link_options(wallflow_build_flags INTERFACE -fsanitize=${WALLFLOW_FUZZ_SANITIZERS})
 elseif(WALLFLOW_SANITIZERS)
   target_compile_options(wallflow_build_flags INTERFACE
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -267,8 +268,10 @@ void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
     }
   }
   if (declared > static_cast<double>(size)) {
-    throw std::runtime_error(path + ": header declares " + std::to_string(
-                                 static_cast<long long>(declared)) +
+    // Declared counts are text of any size ("8e36"): printed as a double, never cast.
+    std::ostringstream count;
+    count << std::setprecision(declared < 1e15 ? 15 : 3) << declared;
+    throw std::runtime_error(path + ": header declares " + count.str() +
                              " elements but the file has only " + std::to_string(size) + " bytes");
   }
 }

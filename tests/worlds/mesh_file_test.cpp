@@ -333,6 +333,22 @@ TEST(MeshFile, SpiderObjWithWindowsPathsLoadsAllTextures) {
   }
 }
 
+// Header counts beyond any integer (found by fuzz_mesh under UBSan: the error
+// message cast 8.9e36 to long long) are refused with the count as written.
+TEST(MeshFile, HeaderCountsBeyondAnyIntegerAreRefusedNamingThem) {
+  const fs::path dir = TempDir("huge_counts");
+  Write(dir / "huge.off", "OFF\n" + std::string(37, '8') + " 1 0\n");
+  Write(dir / "huge.ply", "ply\nformat ascii 1.0\nelement vertex 1e300\nproperty float x\nend_header\n");
+  const std::map<std::string, std::string> expected = {{"huge.off", "declares 8.89e+36 elements"},
+                                                       {"huge.ply", "declares 1e+300 elements"}};
+  for (const auto& [name, what] : expected) {
+    const std::string path = (dir / name).string();
+    EXPECT_THAT([&] { LoadFile(path); },
+                ::testing::ThrowsMessage<std::runtime_error>(::testing::AllOf(HasSubstr(path), HasSubstr(what))));
+  }
+  fs::remove_all(dir);
+}
+
 TEST(MeshFile, MissingFileNamesIt) {
   EXPECT_THAT([] { LoadFile("/nonexistent/dir/thing.obj"); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("/nonexistent/dir/thing.obj")));
