@@ -56,7 +56,8 @@ struct CircleResamplerParams {
 /// Image row y (pixels, continuous, 0 at the top edge) is exposed at the
 /// frame's time plus (y / height - 1/2) readout_s: the frame's time is that of
 /// its middle row. A sample seen at uv in frame 0 and at uv + f in frame 1 thus
-/// spans [t0 + s0, t1 + s1], s0 = shift(uv.y), s1 = shift(uv.y + f.y), and the
+/// spans [t0 + s0, t1 + s1], s0 = shift(uv.y), s1 = shift(uv.y + f.y) (the end
+/// row clamped to the image: never beyond half a readout from the pair), and the
 /// body turned by rate_B(s0, dt + s1) (rad/s, its mean over [t0 + a, t0 + b]
 /// for rate_B(a, b)) over that span's length. readout_s = 0 is a global
 /// shutter.

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "control/single_wall.h"
 #include "synthetic_flow.h"
@@ -176,9 +177,26 @@ TEST(CircleResampler, RollingShutterKeepsTheTranslationalFlow) {
   const PixelFlow flow = testing::RollingShutterFlow(rig, kWall_m, kV_WB_B, Eigen::Vector3d::UnitZ(), 0.0, 0.0,
                                                      kPair_s, kReadout_s);
   const auto no_rate = [](double, double) -> Eigen::Vector3d { return Eigen::Vector3d::Zero(); };
-  EXPECT_GE(ValidBearingsOnTheLeftWall(CircleResampler(rig, {}).Resample(flow, kPair_s, RollingShutter{kReadout_s, no_rate}),
-                                       1e-2),
-            20);
+  const control::CircleFlow circle =
+      CircleResampler(rig, {}).Resample(flow, kPair_s, RollingShutter{kReadout_s, no_rate});
+  EXPECT_GE(ValidBearingsOnTheLeftWall(circle, 1e-2), 20);
+}
+
+// A flow that leaves the image has no end row: its span stays within half a
+// readout of the pair (where a log that covers the pair's rows has rates).
+TEST(CircleResampler, RollingShutterSpansStayWithinTheFramesReadout) {
+  const CameraRig rig = RolledFisheye();
+  const PixelFlow out_of_view{cv::Mat(200, 200, CV_32FC2, cv::Scalar(0.0f, 500.0f)),
+                              cv::Mat(200, 200, CV_8UC1, cv::Scalar(255))};
+  const auto covered = [&](double a, double b) -> Eigen::Vector3d {
+    if (a < -0.5 * kReadout_s - 1e-12 || b > kPair_s + 0.5 * kReadout_s + 1e-12) {
+      throw std::out_of_range("span outside the readout");
+    }
+    return Eigen::Vector3d::Zero();
+  };
+  const control::CircleFlow circle =
+      CircleResampler(rig, {}).Resample(out_of_view, kPair_s, RollingShutter{kReadout_s, covered});
+  for (auto v : circle.valid) EXPECT_FALSE(v);
 }
 
 // Readout 0 is the global shutter, bit for bit.

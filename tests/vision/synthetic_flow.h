@@ -119,7 +119,8 @@ inline PixelFlow RollingShutterFlow(const CameraRig& rig, double wall_distance_m
       const bool at_infinity = !std::isfinite(wall_distance_m);
       if (!at_infinity && !(g_W.y() > 1e-9)) continue;
       const Eigen::Vector3d p_a = v_W * a;
-      const Eigen::Vector3d X_W = at_infinity ? g_W : Eigen::Vector3d(p_a + (wall_distance_m - p_a.y()) / g_W.y() * g_W);
+      const Eigen::Vector3d X_W =
+          at_infinity ? g_W : Eigen::Vector3d(p_a + (wall_distance_m - p_a.y()) / g_W.y() * g_W);
       Eigen::Vector2d uv1 = uv0;
       bool seen = true;
       for (int it = 0; it < 12 && seen; ++it) {
