@@ -99,7 +99,6 @@ inline PixelFlow RollingShutterFlow(const CameraRig& rig, double wall_distance_m
                                     const Eigen::Vector3d& u_B, double w0_rad_per_s, double acc_rad_per_s2,
                                     double dt_s, double readout_s) {
   const CameraModel& cam = rig.model;
-  const Eigen::Matrix3d R_CB = rig.R_BC.transpose();
   const double H = cam.height();
   const auto shift = [&](double y) { return (y / H - 0.5) * readout_s; };
   // R_WB(t) = R_B(0)B(t) = exp([u] theta(t)) (RodriguesR_B1B0 gives its transpose).
@@ -126,7 +125,8 @@ inline PixelFlow RollingShutterFlow(const CameraRig& rig, double wall_distance_m
       for (int it = 0; it < 12 && seen; ++it) {
         const double b = dt_s + shift(uv1.y());
         const Eigen::Vector3d d_W = at_infinity ? X_W : Eigen::Vector3d(X_W - v_W * b);
-        const auto next = cam.RayToPixel(R_CB * (R_BW(b) * d_W));
+        const Eigen::Vector3d d_C = rig.R_BC.transpose() * (R_BW(b) * d_W);
+        const auto next = cam.RayToPixel(d_C);
         seen = next.has_value();
         if (seen) uv1 = *next;
       }
