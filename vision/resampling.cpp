@@ -200,9 +200,11 @@ control::CircleFlow CircleResampler::Resample(const PixelFlow& flow, double dt_s
   const double middle = 0.5 * rig_.model.height();
   return ResampleWith(flow, dt_s, [&](const Eigen::Vector2d& uv, const Eigen::Vector2d& f, Eigen::Matrix3d* R,
                                       double* length_s) {
-    // A flow that ends outside the image has no row there: its span is kept
-    // within the frame's readout (such a sample then has no ray and is dropped).
-    const double end_row = std::clamp(uv.y() + f.y(), 0.0, 2.0 * middle);
+    // A flow that ends outside the image (or nowhere: not finite) has no row
+    // there: its span is kept within the frame's readout (such a sample then
+    // has no ray and is dropped).
+    const double end = uv.y() + f.y();
+    const double end_row = std::isfinite(end) ? std::clamp(end, 0.0, 2.0 * middle) : uv.y();
     const double a = (uv.y() - middle) * per_row_s;
     const double b = dt_s + (end_row - middle) * per_row_s;
     *length_s = b - a;

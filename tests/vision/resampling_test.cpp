@@ -182,14 +182,15 @@ TEST(CircleResampler, RollingShutterKeepsTheTranslationalFlow) {
   EXPECT_GE(ValidBearingsOnTheLeftWall(circle, 1e-2), 20);
 }
 
-// A flow that leaves the image has no end row: its span stays within half a
-// readout of the pair (where a log that covers the pair's rows has rates).
+// A flow that leaves the image, or is not finite, has no end row: its span
+// stays within half a readout of the pair (where a log that covers the pair's
+// rows has rates).
 TEST(CircleResampler, RollingShutterSpansStayWithinTheFramesReadout) {
   const CameraRig rig = RolledFisheye();
   const PixelFlow out_of_view{cv::Mat(200, 200, CV_32FC2, cv::Scalar(0.0f, 500.0f)),
                               cv::Mat(200, 200, CV_8UC1, cv::Scalar(255))};
   const auto covered = [&](double a, double b) -> Eigen::Vector3d {
-    if (a < -0.5 * kReadout_s - 1e-12 || b > kPair_s + 0.5 * kReadout_s + 1e-12) {
+    if (!(a >= -0.5 * kReadout_s - 1e-12 && b <= kPair_s + 0.5 * kReadout_s + 1e-12)) {
       throw std::out_of_range("span outside the readout");
     }
     return Eigen::Vector3d::Zero();
@@ -197,6 +198,12 @@ TEST(CircleResampler, RollingShutterSpansStayWithinTheFramesReadout) {
   const control::CircleFlow circle =
       CircleResampler(rig, {}).Resample(out_of_view, kPair_s, RollingShutter{kReadout_s, covered});
   for (auto v : circle.valid) EXPECT_FALSE(v);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const PixelFlow nowhere{cv::Mat(200, 200, CV_32FC2, cv::Scalar(nan, nan)),
+                          cv::Mat(200, 200, CV_8UC1, cv::Scalar(255))};
+  const control::CircleFlow none =
+      CircleResampler(rig, {}).Resample(nowhere, kPair_s, RollingShutter{kReadout_s, covered});
+  for (auto v : none.valid) EXPECT_FALSE(v);
 }
 
 // Readout 0 is the global shutter, bit for bit.
