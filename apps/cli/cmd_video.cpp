@@ -18,8 +18,8 @@ namespace {
 
 struct VideoArgs {
   std::string config, video, camera = "auto", gyro = "auto", gyro_axes, derotation = "auto", level = "auto",
-                          time_offset = "auto", rolling_shutter = "auto", offset_search = "1", flow = "dis-fast", bearings = "80",
-                          side = "auto", mu_ref, max_frames = "0", out;
+                          time_offset = "auto", rolling_shutter = "auto", offset_search = "1", flow = "dis-fast",
+                          bearings = "80", side = "auto", mu_ref, max_frames = "0", out;
   bool no_overlay = false, no_progress = false, strict = false;
 };
 

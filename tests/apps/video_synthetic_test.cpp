@@ -163,6 +163,16 @@ TEST_F(VideoSynthetic, RecoversTheOffsetAndAgreesWithTheRenderedSensor) {
   EXPECT_LT(rms, kQRelTol * ref_rms);
   // Derotation with the gyro removes most of the rotation the flow shows.
   EXPECT_GT(r.rotation_reduction_factor, 2.0);
+  // The camera model is the renderer's own, so the flow's rotation scale is the
+  // gyro's on the one axis the clip turns about (yaw), up to the fits' bias from
+  // the walls' parallax and the flow (0.97 measured; 10 % allowed); the gyro
+  // reads exactly 0 about the other two, which the per-axis scale leaves
+  // undetermined.
+  std::printf("flow/gyro scale %.4f, per axis %.4f %.4f %.4f\n", r.flow_to_gyro_scale,
+              r.flow_to_gyro_scale_C.x(), r.flow_to_gyro_scale_C.y(), r.flow_to_gyro_scale_C.z());
+  EXPECT_TRUE(std::isnan(r.flow_to_gyro_scale_C.x()));
+  EXPECT_TRUE(std::isnan(r.flow_to_gyro_scale_C.y()));
+  EXPECT_NEAR(r.flow_to_gyro_scale_C.z(), 1.0, 0.1);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,17 +37,12 @@ inline double LeftWallRange(const Eigen::Vector3d& g_B, double wall_distance_m) 
   return g_B.y() > 1e-9 ? wall_distance_m / g_B.y() : std::numeric_limits<double>::infinity();
 }
 
-/// Exact pixel flow of the left wall for a body that moves by v_WB_B dt (in B0)
-/// and turns by w_WB_B dt. Pixels that see the sky are invalid when
-/// sky_invalid (as a texture test would mark them), else they carry the pure
-/// rotational flow of points at infinity. Pixels without a ray, or whose point
-/// leaves the image, are invalid.
-inline PixelFlow LeftWallFlow(const CameraRig& rig, double wall_distance_m,
-                              const Eigen::Vector3d& v_WB_B, const Eigen::Vector3d& w_WB_B,
-                              double dt_s, bool sky_invalid = true) {
-  const CameraModel& cam = rig.model;
-  const Eigen::Matrix3d R_B1B0 = RodriguesR_B1B0(w_WB_B, dt_s);
-  const Eigen::Matrix3d R_CB = rig.R_BC.transpose();
+/// The flow of a motion given by where each pixel's point goes: end(uv0, ray_C)
+/// is the point's pixel in the second frame for the pixel centre uv0 seeing it
+/// along ray_C, or nullopt (the pixel is invalid). Pixels without a ray are
+/// invalid; a wrapping panorama's column difference is taken the short way.
+template <typename EndPixel>
+PixelFlow FlowFromEndPixels(const CameraModel& cam, const EndPixel& end) {
   PixelFlow f;
   f.flow_px_per_frame = cv::Mat(cam.height(), cam.width(), CV_32FC2, cv::Scalar(0, 0));
   f.valid = cv::Mat(cam.height(), cam.width(), CV_8UC1, cv::Scalar(0));
@@ -55,16 +51,7 @@ inline PixelFlow LeftWallFlow(const CameraRig& rig, double wall_distance_m,
       const Eigen::Vector2d uv0(c + 0.5, r + 0.5);
       const auto g_C = cam.PixelToRay(uv0);
       if (!g_C) continue;
-      const Eigen::Vector3d g_B = rig.R_BC * *g_C;
-      const double range = LeftWallRange(g_B, wall_distance_m);
-      Eigen::Vector3d dir_B1;
-      if (std::isfinite(range)) {
-        dir_B1 = R_B1B0 * (range * g_B - v_WB_B * dt_s);
-      } else {
-        if (sky_invalid) continue;
-        dir_B1 = R_B1B0 * g_B;
-      }
-      const auto uv1 = cam.RayToPixel(R_CB * dir_B1);
+      const std::optional<Eigen::Vector2d> uv1 = end(uv0, *g_C);
       if (!uv1) continue;
       double du = uv1->x() - uv0.x();
       if (cam.wraps_horizontally()) du -= cam.width() * std::round(du / cam.width());
@@ -73,6 +60,27 @@ inline PixelFlow LeftWallFlow(const CameraRig& rig, double wall_distance_m,
     }
   }
   return f;
+}
+
+/// Exact pixel flow of the left wall for a body that moves by v_WB_B dt (in B0)
+/// and turns by w_WB_B dt. Pixels that see the sky are invalid when
+/// sky_invalid (as a texture test would mark them), else they carry the pure
+/// rotational flow of points at infinity. Pixels without a ray, or whose point
+/// leaves the image, are invalid.
+inline PixelFlow LeftWallFlow(const CameraRig& rig, double wall_distance_m,
+                              const Eigen::Vector3d& v_WB_B, const Eigen::Vector3d& w_WB_B,
+                              double dt_s, bool sky_invalid = true) {
+  const Eigen::Matrix3d R_B1B0 = RodriguesR_B1B0(w_WB_B, dt_s);
+  const Eigen::Matrix3d R_CB = rig.R_BC.transpose();
+  return FlowFromEndPixels(rig.model, [&](const Eigen::Vector2d&,
+                                          const Eigen::Vector3d& g_C) -> std::optional<Eigen::Vector2d> {
+    const Eigen::Vector3d g_B = rig.R_BC * g_C;
+    const double range = LeftWallRange(g_B, wall_distance_m);
+    if (!std::isfinite(range) && sky_invalid) return std::nullopt;
+    const Eigen::Vector3d point_B0 = std::isfinite(range) ? Eigen::Vector3d(range * g_B - v_WB_B * dt_s) : g_B;
+    const Eigen::Vector3d dir_B1 = R_B1B0 * point_B0;
+    return rig.model.RayToPixel(R_CB * dir_B1);
+  });
 }
 
 /// R_BC of a camera whose optical axis +x_C looks along body +y (left),
@@ -105,39 +113,26 @@ inline PixelFlow RollingShutterFlow(const CameraRig& rig, double wall_distance_m
   const auto R_BW = [&](double t) {
     return RodriguesR_B1B0(u_B, w0_rad_per_s * t + 0.5 * acc_rad_per_s2 * t * t);
   };
-  PixelFlow f;
-  f.flow_px_per_frame = cv::Mat(cam.height(), cam.width(), CV_32FC2, cv::Scalar(0, 0));
-  f.valid = cv::Mat(cam.height(), cam.width(), CV_8UC1, cv::Scalar(0));
-  for (int r = 0; r < cam.height(); ++r) {
-    for (int c = 0; c < cam.width(); ++c) {
-      const Eigen::Vector2d uv0(c + 0.5, r + 0.5);
-      const auto g_C = cam.PixelToRay(uv0);
-      if (!g_C) continue;
-      const double a = shift(uv0.y());
-      const Eigen::Vector3d g_W = R_BW(a).transpose() * (rig.R_BC * *g_C);
-      const bool at_infinity = !std::isfinite(wall_distance_m);
-      if (!at_infinity && !(g_W.y() > 1e-9)) continue;
-      const Eigen::Vector3d p_a = v_W * a;
-      const Eigen::Vector3d X_W =
-          at_infinity ? g_W : Eigen::Vector3d(p_a + (wall_distance_m - p_a.y()) / g_W.y() * g_W);
-      Eigen::Vector2d uv1 = uv0;
-      bool seen = true;
-      for (int it = 0; it < 12 && seen; ++it) {
-        const double b = dt_s + shift(uv1.y());
-        const Eigen::Vector3d d_W = at_infinity ? X_W : Eigen::Vector3d(X_W - v_W * b);
-        const Eigen::Vector3d d_C = rig.R_BC.transpose() * (R_BW(b) * d_W);
-        const auto next = cam.RayToPixel(d_C);
-        seen = next.has_value();
-        if (seen) uv1 = *next;
-      }
-      if (!seen) continue;
-      double du = uv1.x() - uv0.x();
-      if (cam.wraps_horizontally()) du -= cam.width() * std::round(du / cam.width());
-      f.flow_px_per_frame.at<cv::Vec2f>(r, c) = cv::Vec2f(float(du), float(uv1.y() - uv0.y()));
-      f.valid.at<std::uint8_t>(r, c) = 255;
+  const bool at_infinity = !std::isfinite(wall_distance_m);
+  return FlowFromEndPixels(cam, [&](const Eigen::Vector2d& uv0,
+                                    const Eigen::Vector3d& g_C) -> std::optional<Eigen::Vector2d> {
+    const double a = shift(uv0.y());
+    const Eigen::Vector3d g_W = R_BW(a).transpose() * (rig.R_BC * g_C);
+    if (!at_infinity && !(g_W.y() > 1e-9)) return std::nullopt;
+    const Eigen::Vector3d p_a = v_W * a;
+    const Eigen::Vector3d X_W =
+        at_infinity ? g_W : Eigen::Vector3d(p_a + (wall_distance_m - p_a.y()) / g_W.y() * g_W);
+    Eigen::Vector2d uv1 = uv0;
+    for (int it = 0; it < 12; ++it) {
+      const double b = dt_s + shift(uv1.y());
+      const Eigen::Vector3d d_W = at_infinity ? X_W : Eigen::Vector3d(X_W - v_W * b);
+      const Eigen::Vector3d d_C = rig.R_BC.transpose() * (R_BW(b) * d_W);
+      const auto next = cam.RayToPixel(d_C);
+      if (!next) return std::nullopt;
+      uv1 = *next;
     }
-  }
-  return f;
+    return uv1;
+  });
 }
 
 /// Camera rigs covering every camera model, each placed so that it sees part
