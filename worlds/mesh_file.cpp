@@ -9,6 +9,7 @@
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <assimp/BaseImporter.h>
 #include <assimp/Importer.hpp>
 #include <cctype>
 #include <cstdint>
@@ -19,6 +20,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <set>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -276,6 +278,37 @@ void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
   }
 }
 
+/// A binary glTF's header declares the file's length and its first chunk's
+/// (offsets 8 and 12, little-endian, in both versions 1 and 2); assimp 5.2
+/// allocates and fills the chunk before it compares either with the file, so
+/// 100 bytes declaring a 1.7 GB chunk took 8 s and 1.7 GB to refuse (found by
+/// tests/fuzz/fuzz_mesh.cpp). Files without the magic are left to assimp.
+void CheckGlbLengths(const std::string& path, const std::string& ext) {
+  if (ext != ".glb") return;
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) return;
+  std::ifstream in(path, std::ios::binary);
+  unsigned char head[16] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  if (in.gcount() < static_cast<std::streamsize>(sizeof head) ||
+      std::memcmp(head, "glTF", 4) != 0) {
+    return;
+  }
+  const auto u32 = [&](int at) {
+    return static_cast<std::uint32_t>(head[at]) | static_cast<std::uint32_t>(head[at + 1]) << 8 |
+           static_cast<std::uint32_t>(head[at + 2]) << 16 |
+           static_cast<std::uint32_t>(head[at + 3]) << 24;
+  };
+  for (const auto& [at, what] : {std::pair{8, "a length of"}, std::pair{12, "a first chunk of"}}) {
+    if (u32(at) > size) {
+      throw std::runtime_error(path + ": binary glTF header declares " + what + " " +
+                               std::to_string(u32(at)) + " bytes but the file has only " +
+                               std::to_string(size));
+    }
+  }
+}
+
 }  // namespace
 
 render::Material WithTextureFile(render::Material material, const std::string& path) {
@@ -291,10 +324,41 @@ namespace {
 /// Reads the file with assimp in this process, appending to meshes and
 /// materials; `triangles_before` counts the world's triangles so far, for the
 /// budget. Path and format checks are the caller's.
+/// Leaves `importer` only the readers that claim the extension `ext` (".glb").
+/// When those refuse the bytes, assimp 5.2 goes on to guess the format from
+/// the content with every other reader, and the guesses are where malformed
+/// files hurt (found by tests/fuzz/fuzz_mesh.cpp): a 53-byte PLY header named
+/// .glb hung the PLY reader, and 5 KB of broken .glb kept the other readers busy
+/// 8 s in 1.7 GB. A file is read as what its name says or not at all.
+void KeepOnlyReadersOf(Assimp::Importer& importer, const std::string& path,
+                       const std::string& ext) {
+  const std::string bare = ext.empty() ? ext : ext.substr(1);
+  std::vector<Assimp::BaseImporter*> others;
+  for (std::size_t i = 0; i < importer.GetImporterCount(); ++i) {
+    Assimp::BaseImporter* reader = importer.GetImporter(i);
+    std::set<std::string> extensions;
+    reader->GetExtensionList(extensions);
+    if (extensions.count(bare) == 0) others.push_back(reader);
+  }
+  if (others.size() == importer.GetImporterCount()) {
+    std::string known;
+    importer.GetExtensionList(known);  // "*.3d;*.3ds;..." -> ".3d .3ds ..."
+    std::replace(known.begin(), known.end(), ';', ' ');
+    for (auto at = known.find('*'); at != std::string::npos; at = known.find('*')) known.erase(at, 1);
+    throw std::runtime_error(path + ": no mesh reader for the extension '" + ext +
+                             "' (a YAML scene ends in .yaml; assimp reads " + known + ")");
+  }
+  for (Assimp::BaseImporter* reader : others) {
+    importer.UnregisterLoader(reader);  // the importer no longer owns it
+    delete reader;
+  }
+}
+
 void ImportInProcess(const std::string& path, const std::string& ext, const Eigen::Affine3d& X_WF,
                      UpAxis up, const LoadOptions& options, std::size_t triangles_before,
                      std::vector<render::Mesh>& meshes, std::vector<render::Material>& materials) {
   Assimp::Importer importer;
+  KeepOnlyReadersOf(importer, path, ext);
   // Keep points and lines out of the output; they have nothing to hit.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
@@ -551,6 +615,7 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
   const std::string ext = Lower(fs::path(path).extension().string());
   CheckMagic(path, ext);
   CheckDeclaredCounts(path, ext);
+  CheckGlbLengths(path, ext);
   std::size_t triangles = 0;
   for (const auto& m : meshes) triangles += m.triangles.size();
   if (!options.isolate_importer) {

@@ -349,6 +349,70 @@ TEST(MeshFile, HeaderCountsBeyondAnyIntegerAreRefusedNamingThem) {
   fs::remove_all(dir);
 }
 
+/// assimp reads a file with the readers its extension names and no other: it
+/// used to go on guessing the format from the bytes with every reader, and the
+/// guesses were where malformed files hurt (fuzz_mesh findings).
+TEST(MeshFile, ReadAsWhatTheNameSays) {
+  const fs::path dir = TempDir("named");
+  // A PLY header that never ends, named .glb: the glTF readers refuse it, and
+  // the PLY reader the guess picked then spun until the importer's deadline.
+  Write(dir / "ply_inside.glb", std::string("ply\nformat ascii 1.0.element vertex 3p\nce\nsply\n") +
+                                    '\0' + "e1 2\n");
+  const std::string glb = (dir / "ply_inside.glb").string();
+  EXPECT_THAT([&] { LoadFile(glb, {.importer_timeout_s = 20.0}); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  ::testing::AllOf(HasSubstr(glb + ": cannot read mesh"),
+                                   ::testing::Not(HasSubstr("not read within")))));
+
+  // A name without a reader is refused naming the extension.
+  Write(dir / "box.dat", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  const std::string dat = (dir / "box.dat").string();
+  EXPECT_THAT([&] { LoadFile(dat); }, ::testing::ThrowsMessage<std::runtime_error>(::testing::AllOf(
+                                          HasSubstr(dat), HasSubstr("extension '.dat'"),
+                                          HasSubstr(".obj"))));
+  // The same bytes named for what they are load.
+  fs::copy_file(dat, dir / "box.off");
+  EXPECT_EQ(VertexCount(LoadFile((dir / "box.off").string())), 3u);
+
+  // assimp's clusterfuzz case (it begins "Caligari", but its guess was OBJ), named
+  // .obj: read, and its vertices at 1.1e14 m refused.
+  const fs::path cob = dir / "clusterfuzz.obj";
+  fs::copy_file(kData + "bad/fuzzer_data/clusterfuzz-testcase-minimized-assimp_fuzzer-4751812606885888", cob);
+  EXPECT_THAT([&] { LoadFile(cob.string()); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("kMaxWorldCoordinate_m")));
+  fs::remove_all(dir);
+}
+
+/// A binary glTF's declared lengths are compared with the file before assimp
+/// allocates the first chunk: a 1.7 GB chunk declared in 100 bytes took assimp
+/// 8 s and 1.7 GB to refuse.
+TEST(MeshFile, GlbDeclaringMoreBytesThanItHasIsRefused) {
+  const fs::path dir = TempDir("glb_lengths");
+  const auto le32 = [](std::uint32_t v) {
+    std::string b(4, '\0');
+    for (int i = 0; i < 4; ++i) b[i] = static_cast<char>((v >> (8 * i)) & 0xff);
+    return b;
+  };
+  const std::string json = R"({"asset":{"version":"2.0"}})";
+  const std::string body = le32(static_cast<std::uint32_t>(json.size())) + "JSON" + json;
+  const std::map<std::string, std::pair<std::string, std::string>> cases = {
+      {"long.glb", {"glTF" + le32(2) + le32(4696) + body, "a length of 4696 bytes"}},
+      {"chunk.glb",
+       {"glTF" + le32(2) + le32(static_cast<std::uint32_t>(12 + body.size())) + le32(0x65e60570) +
+            "JSON" + json,
+        "a first chunk of 1709573488 bytes"}},
+  };
+  for (const auto& [name, file_and_what] : cases) {
+    Write(dir / name, file_and_what.first);
+    const std::string path = (dir / name).string();
+    EXPECT_THAT([&] { LoadFile(path); },
+                ::testing::ThrowsMessage<std::runtime_error>(::testing::AllOf(
+                    HasSubstr(path), HasSubstr(file_and_what.second),
+                    HasSubstr("the file has only " + std::to_string(file_and_what.first.size())))));
+  }
+  fs::remove_all(dir);
+}
+
 TEST(MeshFile, MissingFileNamesIt) {
   EXPECT_THAT([] { LoadFile("/nonexistent/dir/thing.obj"); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("/nonexistent/dir/thing.obj")));
@@ -372,9 +436,9 @@ TEST(MeshFile, BadCorpusFailsCleanlyNamingTheFile) {
       {"glTF2/MissingBin/BoxTextured.gltf", "BoxTextured0.bin"},
       {"OBJ/point_cloud.obj", "no faces"},
       {"OBJ/box_UTF16BE.obj", ""},
-      // A COB file with vertices at 5.6e13 m (it used to load, then hang the map drawing).
+      // No extension: read as nothing (MeshFile.ReadAsWhatTheNameSays).
       {"fuzzer_data/clusterfuzz-testcase-minimized-assimp_fuzzer-4751812606885888",
-       "kMaxWorldCoordinate_m"},
+       "no mesh reader for the extension ''"},
   };
   const std::set<std::string> must_load = {
       "invalid/malformed2.obj",
