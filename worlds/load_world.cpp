@@ -1,6 +1,7 @@
 // LoadWorld: built-in names, mesh files (assimp) and YAML scenes. The YAML
 // schema is documented in docs/worlds.md; data/worlds/ holds examples.
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -132,6 +133,24 @@ Eigen::Affine3d ParseTransform(const YamlContext& ctx, const YAML::Node& n) {
            Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()));
   X.scale(s);
   return X;
+}
+
+/// A box or a quad is convex, so it lies within the world's extent if its
+/// corners (half-sizes `half` with the signs of each axis, placed by `X`) do:
+/// checked before it is tessellated, which for a quad 4.6e5 m long took
+/// seconds before the vertices were refused (fuzz_scene's slowest inputs).
+void CheckCornersInExtent(const YamlContext& ctx, const YAML::Node& at, const char* shape,
+                          const Eigen::Vector3d& half, const Eigen::Affine3d& X) {
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d corner(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                 k & 4 ? half.z() : -half.z());
+    const double extent = (X * corner).cwiseAbs().maxCoeff();
+    if (!(extent <= kMaxWorldCoordinate_m)) {
+      ctx.Fail(at, fmt::format("{} reaches {:g} m from the origin on an axis, beyond {:g} m "
+                               "(kMaxWorldCoordinate_m; scale the scene down)",
+                               shape, extent, kMaxWorldCoordinate_m));
+    }
+  }
 }
 
 /// Applies YAML material overrides (see docs/worlds.md) to `mat`.
@@ -322,6 +341,7 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
       ctx.CheckKeys(b, "box", {"size"});
       const Eigen::Vector3d size = ctx.Vector<3>(b["size"], "box size");
       if (!(size.array() > 0.0).all()) ctx.Fail(b["size"], "box size must be > 0");
+      CheckCornersInExtent(ctx, b["size"], "box", size / 2.0, X);
       const int mat = default_material();
       w.meshes.push_back(MakeBox(name, size, Eigen::Isometry3d::Identity(), mat));
     } else if (const YAML::Node q = e["quad"]) {
@@ -336,6 +356,7 @@ World LoadYamlScene(const std::string& path, const LoadOptions& options) {
       } catch (const std::runtime_error& err) {
         ctx.Fail(q["size"], err.what());
       }
+      CheckCornersInExtent(ctx, q["size"], "quad", Eigen::Vector3d(size.x(), size.y(), 0.0) / 2.0, X);
       const int mat = default_material();
       w.meshes.push_back(MakeQuad(name, size.x(), size.y(), Eigen::Isometry3d::Identity(), mat));
     } else if (const YAML::Node wl = e["wall"]) {

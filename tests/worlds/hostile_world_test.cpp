@@ -115,6 +115,26 @@ TEST_F(HostileWorld, VerticesBeyondTheWorldExtentNameTheLimit) {
   ExpectError(start, "kMaxWorldCoordinate_m");
 }
 
+TEST_F(HostileWorld, QuadAndBoxBeyondTheWorldExtentAreRefusedBeforeTessellation) {
+  // fuzz_scene's slowest inputs: quads 4.6e5 m long were tessellated (730,000
+  // triangles each) before their vertices were refused. Their corners are
+  // checked first now, through the entry's transform.
+  const std::string quad = Write("q.yaml", "meshes:\n  - quad: {size: [455958, 73]}\n");
+  ExpectError(quad, "quad reaches 227979 m from the origin", quad + ":2:");
+  const std::string box = Write("b.yaml",
+                                "meshes:\n  - box: {size: [1, 1, 1]}\n"
+                                "    transform: {translation: [0, 0, 99999.7], rotation_deg: [45, 0, 0]}\n");
+  ExpectError(box, "box reaches 100000 m", box + ":2:");
+  // Scaled down into the extent, the same quad is a world.
+  const World w = LoadWorld(Write("s.yaml", "meshes:\n  - quad: {size: [455958, 73]}\n"
+                                            "    transform: {scale: 0.1}\n"));
+  float reach = 0;
+  for (const auto& m : w.meshes) {
+    for (const auto& p : m.positions_W) reach = std::max(reach, p.cwiseAbs().maxCoeff());
+  }
+  EXPECT_NEAR(reach, 22797.9, 0.1);
+}
+
 TEST_F(HostileWorld, WallBeyondTheWorldExtentIsRefusedBeforeItsPanelsAreCounted) {
   // A fuzzer finding (tests/fuzz/corpus/scene/wall_beyond_extent): a 1.3e13 m wall needed
   // 2.6e12 panels, more than the int that counts them holds (UBSan: float-cast-overflow).
