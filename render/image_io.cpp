@@ -121,9 +121,13 @@ void WritePng(const std::string& path, const cv::Mat& image) {
   if (!ok) throw std::runtime_error(path + ": cannot write image");
 }
 
-cv::Mat ReadImageQuiet(const std::string& path, int flags) {
-  // The decoders write to file descriptor 2 directly: point it at /dev/null
-  // for the call (one at a time: the descriptor is process-wide).
+namespace {
+
+/// `decode()` with file descriptor 2 pointed at /dev/null: the decoders write
+/// there directly (one call at a time: the descriptor is process-wide). A
+/// cv::Exception gives an empty image.
+template <typename Decode>
+cv::Mat Quietly(const Decode& decode) {
   static std::mutex mutex;
   const std::lock_guard<std::mutex> lock(mutex);
   std::fflush(stderr);
@@ -132,7 +136,7 @@ cv::Mat ReadImageQuiet(const std::string& path, int flags) {
   if (saved >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
   cv::Mat img;
   try {
-    img = cv::imread(path, flags);
+    img = decode();
   } catch (const cv::Exception&) {
     img.release();
   }
@@ -141,6 +145,16 @@ cv::Mat ReadImageQuiet(const std::string& path, int flags) {
   if (saved >= 0) ::close(saved);
   if (null >= 0) ::close(null);
   return img;
+}
+
+}  // namespace
+
+cv::Mat ReadImageQuiet(const std::string& path, int flags) {
+  return Quietly([&] { return cv::imread(path, flags); });
+}
+
+cv::Mat DecodeImageQuiet(const cv::Mat& bytes, int flags) {
+  return Quietly([&] { return cv::imdecode(bytes, flags); });
 }
 
 cv::Mat ReadGreyImage(const std::string& path, const std::string& option) {

@@ -42,6 +42,9 @@ void WritePng(const std::string& path, const cv::Mat& image);
 /// Returns an empty Mat where cv::imread would; never throws cv::Exception.
 cv::Mat ReadImageQuiet(const std::string& path, int flags);
 
+/// cv::imdecode(bytes, flags) the same way (embedded textures of mesh files).
+cv::Mat DecodeImageQuiet(const cv::Mat& bytes, int flags);
+
 /// An image file as 8-bit grey for the flow: throws std::runtime_error
 /// "OPTION: no such image file 'PATH'" or "OPTION: cannot decode image 'PATH'".
 cv::Mat ReadGreyImage(const std::string& path, const std::string& option);

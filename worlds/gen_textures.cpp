@@ -2,6 +2,8 @@
 
 #include "worlds/gen_textures.h"
 
+#include "render/image_io.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -87,7 +89,7 @@ cv::Mat PhotoCrop(GenRng& rng, double mean, double sd_scale, std::string* source
   const std::string path =
       DataDir() + "/" +
       files[static_cast<std::size_t>(rng.Int(0, static_cast<int>(files.size()) - 1))];
-  const cv::Mat photo = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  const cv::Mat photo = render::ReadImageQuiet(path, cv::IMREAD_GRAYSCALE);
   if (photo.empty()) throw std::runtime_error(path + ": cannot read the photograph");
   const int max_side = std::min({photo.cols, photo.rows, 384});
   const int side = rng.Int(std::min(128, max_side), max_side);

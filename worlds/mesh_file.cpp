@@ -95,7 +95,7 @@ std::shared_ptr<const cv::Mat> DecodeEmbedded(const aiTexture& tex, const std::s
     // Compressed (PNG/JPEG bytes): mWidth is the byte count.
     const cv::Mat bytes(1, static_cast<int>(tex.mWidth), CV_8UC1,
                         const_cast<aiTexel*>(tex.pcData));
-    img = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    img = render::DecodeImageQuiet(bytes, cv::IMREAD_COLOR);
   } else {
     // Raw aiTexel rows are b, g, r, a.
     const cv::Mat bgra(static_cast<int>(tex.mHeight), static_cast<int>(tex.mWidth), CV_8UC4,

@@ -421,6 +421,23 @@ TEST(GenTextures, EveryClassIsPresentAndLooksLikeItsClass) {
   for (const auto& p : photos) EXPECT_FALSE(cv::imread(p, cv::IMREAD_GRAYSCALE).empty()) << p;
 }
 
+/// A generated world is made without a decoder's line on stderr: Spot's texture
+/// carries an sRGB profile libpng calls incorrect, and its warning used to
+/// open every flight of a world with that photograph.
+TEST(GenTextures, PhotographsAreReadWithoutDecoderWarnings) {
+  bool saw_spot = false;
+  for (std::uint32_t seed = 1; seed <= 40 && !saw_spot; ++seed) {
+    ::testing::internal::CaptureStderr();
+    const World w = GenerateWorld("rooms", seed);
+    const std::string said = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(said, "") << "gen:rooms:" << seed;
+    for (const auto& m : w.materials) {
+      saw_spot = saw_spot || m.texture_source.find("spot_texture.png") != std::string::npos;
+    }
+  }
+  EXPECT_TRUE(saw_spot) << "no room of seeds 1-40 drew Spot's texture";
+}
+
 TEST(GenWorlds, FilesLoadBackAsTheSameWorld) {
   const fs::path dir =
       fs::temp_directory_path() / ("wallflow_gen_export_" + std::to_string(::getpid()));

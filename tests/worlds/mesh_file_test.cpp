@@ -413,6 +413,25 @@ TEST(MeshFile, GlbDeclaringMoreBytesThanItHasIsRefused) {
   fs::remove_all(dir);
 }
 
+/// An embedded texture that does not decode is one line of ours, not libpng's
+/// too (found by fuzz_mesh: "libpng error: IDAT: invalid code" on stderr).
+TEST(MeshFile, BrokenEmbeddedTextureIsOurLineAlone) {
+  std::ifstream in(kData + "BoxTextured-glTF-Binary/BoxTextured.glb", std::ios::binary);
+  std::string glb((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t png = glb.find("IDAT");
+  ASSERT_NE(png, std::string::npos);
+  for (std::size_t i = png + 8; i < png + 40 && i < glb.size(); ++i) glb[i] = '\x5a';
+  const fs::path dir = TempDir("broken_png");
+  Write(dir / "box.glb", glb);
+  const std::string path = (dir / "box.glb").string();
+  ::testing::internal::CaptureStderr();
+  EXPECT_THAT([&] { LoadFile(path); },
+              ::testing::ThrowsMessage<std::runtime_error>(
+                  ::testing::AllOf(HasSubstr(path), HasSubstr("embedded texture cannot be decoded"))));
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  fs::remove_all(dir);
+}
+
 TEST(MeshFile, MissingFileNamesIt) {
   EXPECT_THAT([] { LoadFile("/nonexistent/dir/thing.obj"); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("/nonexistent/dir/thing.obj")));
