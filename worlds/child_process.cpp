@@ -9,6 +9,7 @@
 #include <sys/prctl.h>
 #endif
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <chrono>
@@ -61,7 +62,7 @@ std::size_t MappedBytes() {
 }
 
 [[noreturn]] void ChildMain(const std::function<std::string()>& work, const ChildLimits& limits,
-                            int fd) {
+                            int fd, int err_fd) {
   // Ctrl-C reaches the whole process group: the parent sees it and kills us.
   std::signal(SIGINT, SIG_IGN);
   std::signal(SIGHUP, SIG_IGN);
@@ -73,6 +74,15 @@ std::size_t MappedBytes() {
 #ifdef __linux__
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive a parent killed by SIGKILL
 #endif
+  // What libraries print (assimp's "ai_assert failure in ..." before it
+  // aborts) goes to the parent through err_fd, not to the user's terminal
+  // ahead of the parent's one-line error; stdout is discarded.
+  ::dup2(err_fd, STDERR_FILENO);
+  ::close(err_fd);
+  if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) {
+    ::dup2(null, STDOUT_FILENO);
+    ::close(null);
+  }
   if (limits.memory_bytes > 0 && !kAddressSanitizer) {
     // On top of what the parent had mapped when it forked (a Python process or
     // a long run may already hold gigabytes the child never touches).
@@ -102,6 +112,20 @@ std::size_t MappedBytes() {
 
 std::string Gib(std::size_t bytes) {
   return std::to_string(static_cast<double>(bytes) / double(1ull << 30)).substr(0, 4) + " GiB";
+}
+
+/// The last non-blank line of what the child printed, for the error message
+/// ("" if none): at most 300 bytes, control characters as spaces.
+std::string LastLine(const std::string& printed) {
+  std::size_t end = printed.find_last_not_of(" \t\r\n");
+  if (end == std::string::npos) return "";
+  const std::size_t begin = printed.find_last_of('\n', end);
+  std::string line = printed.substr(begin == std::string::npos ? 0 : begin + 1,
+                                    std::min<std::size_t>(end + 1 - (begin == std::string::npos ? 0 : begin + 1), 300));
+  for (char& c : line) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  }
+  return line;
 }
 
 std::string Seconds(double s) {
@@ -142,22 +166,31 @@ std::string RunInChild(const std::function<std::string()>& work, const ChildLimi
   if (!(limits.timeout_s > 0.0)) {
     throw std::invalid_argument(who + ": child timeout must be positive");
   }
-  int fds[2];
+  int fds[2], errs[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) {
     throw std::runtime_error(who + ": cannot create a pipe: " + std::strerror(errno));
+  }
+  // Non-blocking: the last read after the child ended must not wait on a
+  // descendant that inherited the pipe.
+  if (::pipe2(errs, O_CLOEXEC | O_NONBLOCK) != 0) {
+    const int err = errno;
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw std::runtime_error(who + ": cannot create a pipe: " + std::strerror(err));
   }
   const pid_t pid = ::fork();
   if (pid < 0) {
     const int err = errno;
-    ::close(fds[0]);
-    ::close(fds[1]);
+    for (const int fd : {fds[0], fds[1], errs[0], errs[1]}) ::close(fd);
     throw std::runtime_error(who + ": cannot start a child process: " + std::strerror(err));
   }
   if (pid == 0) {
     ::close(fds[0]);
-    ChildMain(work, limits, fds[1]);
+    ::close(errs[0]);
+    ChildMain(work, limits, fds[1], errs[1]);
   }
   ::close(fds[1]);
+  ::close(errs[1]);
 
   using Clock = std::chrono::steady_clock;
   const auto deadline =
@@ -165,7 +198,9 @@ std::string RunInChild(const std::function<std::string()>& work, const ChildLimi
                          std::chrono::duration<double>(limits.timeout_s));
   const auto was_interrupted = [&] { return interrupted && interrupted(); };
   enum class End { kEndOfAnswer, kTimedOut, kInterrupted, kReadFailed } end;
-  std::string bytes;
+  std::string bytes, printed;
+  constexpr std::size_t kKeepPrinted = 1 << 16;  // the tail of what the child printed
+  bool err_open = true;
   char buf[1 << 16];
   for (;;) {
     if (was_interrupted()) {
@@ -176,9 +211,19 @@ std::string RunInChild(const std::function<std::string()>& work, const ChildLimi
       end = End::kTimedOut;
       break;
     }
-    pollfd p{fds[0], POLLIN, 0};
-    const int r = ::poll(&p, 1, 50);
+    pollfd p[2] = {{fds[0], POLLIN, 0}, {err_open ? errs[0] : -1, POLLIN, 0}};
+    const int r = ::poll(p, 2, 50);
     if (r == 0 || (r < 0 && errno == EINTR)) continue;
+    if (r > 0 && p[1].revents != 0) {
+      const ssize_t k = ::read(errs[0], buf, sizeof buf);
+      if (k > 0) {
+        printed.append(buf, static_cast<std::size_t>(k));
+        if (printed.size() > 2 * kKeepPrinted) printed.erase(0, printed.size() - kKeepPrinted);
+      } else if (!(k < 0 && (errno == EINTR || errno == EAGAIN))) {
+        err_open = false;  // closed (the child exited) or unreadable
+      }
+    }
+    if (r > 0 && p[0].revents == 0) continue;
     const ssize_t k = r < 0 ? -1 : ::read(fds[0], buf, sizeof buf);
     if (k < 0 && errno == EINTR) continue;
     if (k < 0) {
@@ -194,6 +239,15 @@ std::string RunInChild(const std::function<std::string()>& work, const ChildLimi
   ::close(fds[0]);
   if (end != End::kEndOfAnswer) ::kill(pid, SIGKILL);
   const int status = Reap(pid, Clock::now() + std::chrono::seconds(5));
+  // The child has ended: the rest of what it printed is in the pipe.
+  for (ssize_t k; err_open && (k = ::read(errs[0], buf, sizeof buf)) != 0;) {
+    if (k < 0 && errno == EINTR) continue;
+    if (k < 0) break;  // EAGAIN: nothing more without waiting
+    printed.append(buf, static_cast<std::size_t>(k));
+  }
+  ::close(errs[0]);
+  const std::string said = LastLine(printed);
+  const std::string last_words = said.empty() ? "" : " (it said: " + said + ")";
 
   if (end == End::kInterrupted || (was_interrupted() && !WIFEXITED(status))) {
     throw std::runtime_error("interrupted while loading " + who);
@@ -207,12 +261,13 @@ std::string RunInChild(const std::function<std::string()>& work, const ChildLimi
   if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);
     throw std::runtime_error(who + ": the importer crashed (signal " + std::to_string(sig) + ", " +
-                             strsignal(sig) + ")" + memory + "; the file is malformed or the "
-                             "importer cannot read it");
+                             strsignal(sig) + ")" + memory + last_words +
+                             "; the file is malformed or the importer cannot read it");
   }
   if (end == End::kReadFailed || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || bytes.empty()) {
     throw std::runtime_error(who + ": the importer stopped without an answer (exit status " +
-                             std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")");
+                             std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")" +
+                             last_words);
   }
   switch (bytes[0]) {
     case kAnswer:

@@ -356,7 +356,8 @@ void KeepOnlyReadersOf(Assimp::Importer& importer, const std::string& path,
 
 void ImportInProcess(const std::string& path, const std::string& ext, const Eigen::Affine3d& X_WF,
                      UpAxis up, const LoadOptions& options, std::size_t triangles_before,
-                     std::vector<render::Mesh>& meshes, std::vector<render::Material>& materials) {
+                     std::vector<render::Mesh>& meshes, std::vector<render::Material>& materials,
+                     std::vector<std::string>& warnings) {
   Assimp::Importer importer;
   KeepOnlyReadersOf(importer, path, ext);
   // Keep points and lines out of the output; they have nothing to hit.
@@ -427,8 +428,8 @@ void ImportInProcess(const std::string& path, const std::string& ext, const Eige
               throw std::runtime_error(std::string(e.what()) + " (material '" + mat.name +
                                        "' of " + path + ")");
             }
-            std::cerr << "warning: " << e.what() << " (material '" << mat.name << "' of " << path
-                      << "): rendered flat\n";
+            warnings.push_back(std::string(e.what()) + " (material '" + mat.name + "' of " +
+                               path + "): rendered flat");
           }
         }
         if (img) {
@@ -522,8 +523,11 @@ class Unpacker {
 };
 
 std::string Pack(const std::vector<render::Mesh>& meshes,
-                 const std::vector<render::Material>& materials) {
+                 const std::vector<render::Material>& materials,
+                 const std::vector<std::string>& warnings) {
   Packer out;
+  out.Put<std::uint64_t>(warnings.size());
+  for (const auto& w : warnings) out.Put(w);
   std::map<const cv::Mat*, std::int32_t> texture_index;
   std::vector<const cv::Mat*> textures;
   for (const auto& m : materials) {
@@ -561,8 +565,10 @@ std::string Pack(const std::vector<render::Mesh>& meshes,
 
 /// Appends what Pack wrote, material indices shifted past `materials`.
 void Unpack(const std::string& bytes, const std::string& who, std::vector<render::Mesh>& meshes,
-            std::vector<render::Material>& materials) {
+            std::vector<render::Material>& materials, std::vector<std::string>& warnings) {
   Unpacker in(bytes, who);
+  const auto n_warnings = in.Get<std::uint64_t>();
+  for (std::uint64_t i = 0; i < n_warnings; ++i) warnings.push_back(in.GetString());
   const auto n_textures = in.Get<std::uint64_t>();
   std::vector<std::shared_ptr<const cv::Mat>> images;
   for (std::uint64_t i = 0; i < n_textures; ++i) {
@@ -618,23 +624,28 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
   CheckGlbLengths(path, ext);
   std::size_t triangles = 0;
   for (const auto& m : meshes) triangles += m.triangles.size();
+  // Warnings come back with the world (the child's stderr is discarded, for
+  // assimp's own lines) and are printed once it has loaded.
+  std::vector<std::string> warnings;
   if (!options.isolate_importer) {
-    ImportInProcess(path, ext, X_WF, up, options, triangles, meshes, materials);
-    return;
+    ImportInProcess(path, ext, X_WF, up, options, triangles, meshes, materials, warnings);
+  } else {
+    LoadOptions child_options = options;
+    child_options.interrupted = nullptr;  // the parent watches for Ctrl-C
+    const std::string answer = RunInChild(
+        [&] {
+          std::vector<render::Mesh> child_meshes;
+          std::vector<render::Material> child_materials;
+          std::vector<std::string> child_warnings;
+          ImportInProcess(path, ext, X_WF, up, child_options, triangles, child_meshes,
+                          child_materials, child_warnings);
+          return Pack(child_meshes, child_materials, child_warnings);
+        },
+        ChildLimits{.timeout_s = options.importer_timeout_s, .memory_bytes = HalfPhysicalMemory()},
+        options.interrupted, path);
+    Unpack(answer, path, meshes, materials, warnings);
   }
-  LoadOptions child_options = options;
-  child_options.interrupted = nullptr;  // the parent watches for Ctrl-C
-  const std::string answer = RunInChild(
-      [&] {
-        std::vector<render::Mesh> child_meshes;
-        std::vector<render::Material> child_materials;
-        ImportInProcess(path, ext, X_WF, up, child_options, triangles, child_meshes,
-                        child_materials);
-        return Pack(child_meshes, child_materials);
-      },
-      ChildLimits{.timeout_s = options.importer_timeout_s, .memory_bytes = HalfPhysicalMemory()},
-      options.interrupted, path);
-  Unpack(answer, path, meshes, materials);
+  for (const auto& w : warnings) std::cerr << "warning: " << w << "\n";
 }
 
 }  // namespace wallflow::worlds

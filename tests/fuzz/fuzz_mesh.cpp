@@ -4,7 +4,11 @@
 // goes the way a user's does: our checks, then assimp in a child process whose
 // crash or hang must come back as an error (the deadline is below libFuzzer's
 // -timeout of ./run fuzz). Our conversion of assimp's scene runs in that child
-// too, so a fault in it shows as an importer crash in the log, not as a finding.
+// too: a sanitizer's report there ends the child, and its last line ("SUMMARY:
+// AddressSanitizer: ...") comes back in the error, which is made a finding here.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <iterator>
 #include <stdexcept>
 
@@ -19,7 +23,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string path = wallflow::fuzz::WriteInput(data + 1, size - 1, "mesh" + ext);
   try {
     wallflow::worlds::LoadWorld(path, {.importer_timeout_s = 10.0});
-  } catch (const std::runtime_error&) {
+  } catch (const std::runtime_error& e) {
+    if (std::strstr(e.what(), "Sanitizer") != nullptr) {
+      std::fprintf(stderr, "a sanitizer reported in the importer's child: %s\n", e.what());
+      std::abort();
+    }
   }
   return 0;
 }

@@ -10,6 +10,8 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <thread>
 
@@ -73,6 +75,31 @@ TEST(RunInChild, TheParentsCrashHandlersDoNotRunInTheChild) {
   });
   ::sigaction(SIGBUS, &before, nullptr);
   EXPECT_THAT(what, AllOf(HasSubstr("crashed"), HasSubstr("signal " + std::to_string(SIGBUS))));
+}
+
+// What the child prints (assimp's "ai_assert failure in ..." before its
+// abort) never reaches the terminal ahead of the parent's one line; the last
+// line of it is quoted in the error when the child crashed.
+TEST(RunInChild, WhatTheChildPrintsIsQuotedInTheErrorNotPrinted) {
+  ::testing::internal::CaptureStderr();
+  const std::string answer = RunInChild(
+      [] {
+        std::fprintf(stderr, "a library's chatter\n");
+        std::fflush(stderr);
+        return std::string("ok");
+      },
+      {}, nullptr, "x");
+  const std::string what = Fails([]() -> std::string {
+    std::fprintf(stderr, "first line\nai_assert failure in Triangulate.cpp(238): numOut\n\n");
+    std::fflush(stderr);
+    std::abort();
+  });
+  const std::string printed = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(answer, "ok");
+  EXPECT_EQ(printed, "");
+  EXPECT_THAT(what, AllOf(HasSubstr("crashed (signal " + std::to_string(SIGABRT)),
+                          HasSubstr("(it said: ai_assert failure in Triangulate.cpp(238): numOut)")));
+  EXPECT_EQ(what.find("first line"), std::string::npos) << what;
 }
 
 TEST(RunInChild, AChildThatExitsWithoutAnAnswerIsAnError) {

@@ -123,10 +123,16 @@ TEST(MeshFile, MissingTextureNamesTheFileUnlessAllowed) {
   const std::string path = (dir / "m.obj").string();
   EXPECT_THAT([&] { LoadFile(path); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("not_there.png")));
-  testing::internal::CaptureStderr();
+  // One warning line, whether assimp ran in a child process (the warning comes
+  // back with the world) or in this one.
+  for (const bool isolate : {false, true}) {
+    testing::internal::CaptureStderr();
+    LoadFile(path, LoadOptions{.allow_missing_textures = true, .isolate_importer = isolate});
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_THAT(err, ::testing::MatchesRegex("warning: [^\n]*not_there.png[^\n]*: rendered flat\n"))
+        << "isolate " << isolate;
+  }
   const World w = LoadFile(path, LoadOptions{.allow_missing_textures = true});
-  const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_THAT(err, HasSubstr("not_there.png"));
   ASSERT_EQ(w.meshes.size(), 1u);
   EXPECT_FALSE(w.materials.at(w.meshes[0].material).texture);
   EXPECT_NEAR(w.materials.at(w.meshes[0].material).albedo_rgb.x(), 1.0f, 1e-6);
