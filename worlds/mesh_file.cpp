@@ -12,6 +12,7 @@
 #include <assimp/BaseImporter.h>
 #include <assimp/Importer.hpp>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -611,6 +612,10 @@ void Unpack(const std::string& bytes, const std::string& who, std::vector<render
 
 }  // namespace
 
+double ImporterDeadline_s(std::uintmax_t bytes) {
+  return 20.0 + std::ceil(static_cast<double>(bytes) / double(1 << 20));
+}
+
 void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis up,
                     const LoadOptions& options, std::vector<render::Mesh>& meshes,
                     std::vector<render::Material>& materials) {
@@ -632,6 +637,9 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
   } else {
     LoadOptions child_options = options;
     child_options.interrupted = nullptr;  // the parent watches for Ctrl-C
+    const auto bytes = fs::file_size(path, ec);
+    const double deadline_s = options.importer_timeout_s > 0.0 ? options.importer_timeout_s
+                              : ImporterDeadline_s(ec ? 0 : bytes);
     const std::string answer = RunInChild(
         [&] {
           std::vector<render::Mesh> child_meshes;
@@ -641,7 +649,7 @@ void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis
                           child_materials, child_warnings);
           return Pack(child_meshes, child_materials, child_warnings);
         },
-        ChildLimits{.timeout_s = options.importer_timeout_s, .memory_bytes = HalfPhysicalMemory()},
+        ChildLimits{.timeout_s = deadline_s, .memory_bytes = HalfPhysicalMemory()},
         options.interrupted, path);
     Unpack(answer, path, meshes, materials, warnings);
   }

@@ -4,6 +4,7 @@
 /// materials and textures, into the world frame W (Z up).
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,11 @@ enum class UpAxis {
 void AppendMeshFile(const std::string& path, const Eigen::Affine3d& X_WF, UpAxis up,
                     const LoadOptions& options, std::vector<render::Mesh>& meshes,
                     std::vector<render::Material>& materials);
+
+/// The importer's default deadline for a file of `bytes`: 20 s, and 1 s more for
+/// each MiB begun (assimp reads tens of MiB a second; a 4 M triangle OBJ is about
+/// 250 MiB).
+double ImporterDeadline_s(std::uintmax_t bytes);
 
 /// Reads an image file as an 8-bit BGR texture; throws std::runtime_error naming
 /// the file if it is missing or cannot be decoded.

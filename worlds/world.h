@@ -45,7 +45,9 @@ struct LoadOptions {
   /// error naming the file; false reads them in this process.
   bool isolate_importer = true;
   /// The child's deadline, seconds: a mesh file not read by then is refused.
-  double importer_timeout_s = 300.0;
+  /// 0: ImporterDeadline_s of the file's size (20 s and 1 s per MiB), so that a
+  /// small malformed file on which assimp hangs is refused within 20 s.
+  double importer_timeout_s = 0.0;
   /// Most triangles the world may have; 0 for kMaxWorldTriangles
   /// (worlds/limits.h). A larger mesh is legitimate if the machine has the
   /// memory for it (about 150 bytes a triangle): `--max-triangles` sets this.

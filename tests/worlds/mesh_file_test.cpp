@@ -438,6 +438,16 @@ TEST(MeshFile, BrokenEmbeddedTextureIsOurLineAlone) {
   fs::remove_all(dir);
 }
 
+/// The importer's default deadline: 20 s for a small file (within the 30 s a
+/// user should wait for a refusal), 1 s more per MiB.
+TEST(MeshFile, ImporterDeadlineGrowsWithTheFile) {
+  EXPECT_DOUBLE_EQ(ImporterDeadline_s(0), 20.0);
+  EXPECT_DOUBLE_EQ(ImporterDeadline_s(53), 21.0);
+  EXPECT_DOUBLE_EQ(ImporterDeadline_s(250u << 20), 270.0);
+  EXPECT_DOUBLE_EQ(ImporterDeadline_s((250u << 20) + 1), 271.0);
+  EXPECT_EQ(LoadOptions{}.importer_timeout_s, 0.0);  // the default is this rule
+}
+
 TEST(MeshFile, MissingFileNamesIt) {
   EXPECT_THAT([] { LoadFile("/nonexistent/dir/thing.obj"); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("/nonexistent/dir/thing.obj")));
