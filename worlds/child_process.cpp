@@ -260,14 +260,16 @@ std::string RunInChild(const std::function<std::string()>& work, const ChildLimi
       limits.memory_bytes > 0 && !kAddressSanitizer ? " (memory limit " + Gib(limits.memory_bytes) + ")" : "";
   if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);
-    throw std::runtime_error(who + ": the importer crashed (signal " + std::to_string(sig) + ", " +
-                             strsignal(sig) + ")" + memory + last_words +
-                             "; the file is malformed or the importer cannot read it");
+    throw ChildFailure(who + ": the importer crashed (signal " + std::to_string(sig) + ", " +
+                           strsignal(sig) + ")" + memory + last_words +
+                           "; the file is malformed or the importer cannot read it",
+                       said);
   }
   if (end == End::kReadFailed || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || bytes.empty()) {
-    throw std::runtime_error(who + ": the importer stopped without an answer (exit status " +
-                             std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")" +
-                             last_words);
+    throw ChildFailure(who + ": the importer stopped without an answer (exit status " +
+                           std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")" +
+                           last_words,
+                       said);
   }
   switch (bytes[0]) {
     case kAnswer:

@@ -100,6 +100,29 @@ TEST(RunInChild, WhatTheChildPrintsIsQuotedInTheErrorNotPrinted) {
   EXPECT_THAT(what, AllOf(HasSubstr("crashed (signal " + std::to_string(SIGABRT)),
                           HasSubstr("(it said: ai_assert failure in Triangulate.cpp(238): numOut)")));
   EXPECT_EQ(what.find("first line"), std::string::npos) << what;
+  // The same words, apart from the message, for a caller that looks for them.
+  try {
+    RunInChild([]() -> std::string {
+      std::fprintf(stderr, "SUMMARY: UndefinedBehaviorSanitizer: undefined-behavior x.cpp:1:2\n");
+      std::fflush(stderr);
+      ::_exit(1);
+    }, {}, nullptr, "x");
+    ADD_FAILURE() << "no error";
+  } catch (const ChildFailure& e) {
+    EXPECT_EQ(e.last_words(), "SUMMARY: UndefinedBehaviorSanitizer: undefined-behavior x.cpp:1:2");
+    EXPECT_THAT(e.what(), HasSubstr("without an answer (exit status 1)"));
+  }
+  // An error of the work's own is not a ChildFailure, whatever it says.
+  EXPECT_THROW(
+      {
+        try {
+          RunInChild([]() -> std::string { throw std::runtime_error("SUMMARY: AddressSanitizer"); },
+                     {}, nullptr, "x");
+        } catch (const ChildFailure&) {
+          ADD_FAILURE() << "a ChildFailure";
+        }
+      },
+      std::runtime_error);
 }
 
 TEST(RunInChild, AChildThatExitsWithoutAnAnswerIsAnError) {
