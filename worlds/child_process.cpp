@@ -117,11 +117,11 @@ std::string Gib(std::size_t bytes) {
 /// The last non-blank line of what the child printed, for the error message
 /// ("" if none): at most 300 bytes, control characters as spaces.
 std::string LastLine(const std::string& printed) {
-  std::size_t end = printed.find_last_not_of(" \t\r\n");
-  if (end == std::string::npos) return "";
-  const std::size_t begin = printed.find_last_of('\n', end);
-  std::string line = printed.substr(begin == std::string::npos ? 0 : begin + 1,
-                                    std::min<std::size_t>(end + 1 - (begin == std::string::npos ? 0 : begin + 1), 300));
+  const std::size_t last = printed.find_last_not_of(" \t\r\n");
+  if (last == std::string::npos) return "";
+  const std::size_t newline = printed.find_last_of('\n', last);
+  const std::size_t first = newline == std::string::npos ? 0 : newline + 1;
+  std::string line = printed.substr(first, std::min<std::size_t>(last + 1 - first, 300));
   for (char& c : line) {
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
   }
