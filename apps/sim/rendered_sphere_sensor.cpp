@@ -28,18 +28,13 @@ RenderedSensorParams CameraParams(const RenderedSphereSensorParams& p) {
   c.gyro_bias_rad_per_s = p.gyro_bias_rad_per_s;
   c.seed = p.seed;
   // The 2D sensor's circle output is not used here: the cheapest valid circle; the
-  // sphere reads the whole image and both flow components, with the presets as they
-  // are. Its texture is judged at full resolution over 5 x 5 pixels, both components,
-  // to a predicted sd of 0.0453 px without sensor noise: the structure tensor's smaller
-  // eigenvalue >= 1e-4 in cv::cornerMinEigenVal's units (the former test; judging it
-  // at DIS's scale is not done for the sphere sensor, docs/vision-accuracy.md).
+  // sphere reads the whole image and both flow components.
   c.circle = vision::CircleResamplerParams{4, 0.0, 1, 1, 0.75, 0.5};
   c.flow_row_margin_px = -1;
-  c.dis = {};
+  c.dis = p.dis;
   c.camera_flow = {};
-  c.camera_flow.validity = {.noise_grey_levels = 0.0, .max_flow_sd_px = 0.0453, .min_local_snr = 0.0,
-                            .aperture = vision::TextureAperture::kBoth, .max_forward_backward_px = 0.0};
-  c.camera_flow.texture_scale = vision::TextureScale{0, 5, false};
+  c.camera_flow.validity = p.validity;
+  c.camera_flow.texture_scale = p.texture_scale;
   return c;
 }
 

@@ -22,10 +22,9 @@
 ///
 /// Gaps. The 3D law integrates only complete elevation bands (docs/paper-3d.md,
 /// Section 4), and real dense flow leaves scattered holes: the top edges of walls
-/// against the sky (occlusion, forward-backward inconsistent) and distant walls seen
-/// at grazing angles (mip-mapped to no texture). Measured at the canyon's start
-/// with no filling, every azimuth lost its band and the wall law had no command.
-/// So, per grid column (one azimuth, all elevations), a run of at most
+/// against the sky (occlusion) and distant walls seen at grazing angles (mip-mapped
+/// to no texture), each of which costs its azimuth's band and, through the
+/// quarter-turn rule, three more. So, per grid column (one azimuth, all elevations), a run of at most
 /// `max_gap_fraction` x n_elevation invalid samples with valid samples at both ends
 /// (or one end, at a pole) is filled by linear interpolation in elevation between
 /// them, projected onto each sample's tangent plane, and marked valid. This is an
@@ -45,6 +44,7 @@
 #include "control/sphere_flow.h"
 #include "render/scene.h"
 #include "vision/resampling.h"
+#include "vision/validity.h"
 
 namespace wallflow::loop {
 
@@ -59,6 +59,23 @@ struct RenderedSphereSensorParams {
   std::size_t n_azimuth = 64;            ///< sphere grid of B and of P (multiple of 4)
   std::size_t n_elevation = 32;
   double min_support = 0.75;             ///< valid bilinear weight per sample, (0, 1]
+  /// DIS as the rendered 2D sensor runs it (half resolution, raw intensities: the
+  /// rendered frame pair has no exposure change), without variational refinement.
+  /// With OpenCV's preset (quarter resolution, mean-normalised patches) the texture
+  /// test below called the low-contrast or dark near walls of the generated worlds
+  /// textureless, and a wall that fills a quarter of the azimuths leaves no complete
+  /// quarter-turn set of bands: no command at 11 of 30 poses of the development
+  /// worlds where the ideal sensor had one (docs/paper-3d.md, "Generated worlds").
+  vision::DisOverrides dis{.finest_scale = 1, .variational_refinement_iter = 0,
+                           .mean_normalization = 0};
+  /// The texture test (vision/validity.h), at the scale DIS matches (texture_scale
+  /// unset: the estimator's), both components, 0.1 px without sensor noise (the
+  /// constructor adds image_noise_grey_levels), flat pixels beside texture rejected.
+  vision::ValidityParams validity{.noise_grey_levels = 0.0, .max_flow_sd_px = 0.1,
+                                  .max_flow_sd_rel = 0.0, .min_local_snr = 4.0,
+                                  .aperture = vision::TextureAperture::kBoth,
+                                  .max_forward_backward_px = 0.0};
+  std::optional<vision::TextureScale> texture_scale;
   bool sky_is_zero_flow = true;          ///< see the file comment
   double max_gap_fraction = 0.25;        ///< longest filled run / n_elevation, [0, 1); 0: none
   double image_noise_grey_levels = 0.0;  ///< Gaussian noise on each frame (>= 0)

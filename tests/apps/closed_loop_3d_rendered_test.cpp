@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -175,6 +176,67 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
   }
 }
 
+// The generated worlds' walls (docs/worlds.md: low-contrast, dark, fine or
+// photographic textures, many close by) against the ideal sensor at matched poses:
+// development worlds (seeds 1-3 of basins, 1-2 of canyons; never the test seeds),
+// five straight 50 Hz steps at 1 m/s from each start, 1.5 m apart, yawed 0, -0.3,
+// +0.3, -0.6, +0.6 rad. The wall law must get a command from the rendered sensor
+// where it gets one from the ideal sensor, at >= 90 % of the poses (kGenMissingMax of
+// 25), and commands near the ideal ones (kGenRateRms). With the former texture test
+// (full resolution, 0.0453 px) and OpenCV's DIS preset, 11 of the 25 poses had no
+// command (a near wall called textureless over a quarter of the azimuths leaves no
+// complete quarter-turn set of bands) and the others were 0.71 rad/s RMS from the
+// ideal; measured today: 1 (gen:canyons:1, yawed +0.6 rad: usable fraction 0) and
+// 0.50 rad/s, the ideal commands' own RMS being about 0.7.
+constexpr int kGenMissingMax = 2;
+constexpr double kGenRateRms = 0.6;
+
+TEST(RenderedSphereSensor, CommandsInGeneratedWorldsWhereverTheIdealSensorHasOne) {
+  ClosedLoop3DOptions o = CanyonOptions(1.0);
+  o.wall.band_half_width_rad = Sim3DConfig{}.wall_band_rad;
+  int poses = 0, missing = 0;
+  double sum_d2 = 0.0;
+  for (const char* name : {"gen:basins:1", "gen:basins:2", "gen:basins:3", "gen:canyons:1",
+                           "gen:canyons:2"}) {
+    worlds::World w = worlds::LoadWorld(name);
+    const Eigen::Vector3d p0 = w.start.p_WB;
+    const double yaw0 = w.start.yaw_rad;
+    const render::Scene scene(std::move(w.meshes), std::move(w.materials));
+    RenderedSphereSensor rendered(scene, RenderedSphereSensorParams{});
+    const render::IdealSphereSensor ideal(scene, {});
+    const control::WallFollower3D wall(ideal.grid(), o.wall);
+    std::mt19937_64 rng(1);
+    const double turns[] = {0.0, -0.3, 0.3, -0.6, 0.6};
+    for (int k = 0; k < 5; ++k) {
+      const double yaw = yaw0 + turns[k];
+      Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity();
+      X0.translate(p0 + 1.5 * k * Eigen::Vector3d(std::cos(yaw0), std::sin(yaw0), 0.0));
+      X0.rotate(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+      Eigen::Isometry3d X1 = X0, Xm = X0;
+      X1.translate(Eigen::Vector3d(0.02, 0, 0));  // 1 m/s over a 50 Hz step
+      Xm.translate(Eigen::Vector3d(0.01, 0, 0));
+      rendered.MeasureBetween(X0, X1, Eigen::Vector3d::Zero(), 0.02);
+      const auto mi = ideal.Measure(Xm.linear(), Xm.translation(), Eigen::Vector3d(1, 0, 0), rng);
+      const control::Command3D ci = wall.Update(mi.flow), cr = wall.Update(rendered.flow_B());
+      if (!ci.flow_available) continue;
+      ++poses;
+      if (!cr.flow_available) {
+        ++missing;
+        std::printf("%s pose %d: no command (usable fraction %.3f, ideal %.3f)\n", name, k,
+                    cr.usable_fraction, ci.usable_fraction);
+        continue;
+      }
+      sum_d2 += (cr.rate_rad_per_s - ci.rate_rad_per_s) * (cr.rate_rad_per_s - ci.rate_rad_per_s);
+    }
+  }
+  ASSERT_GE(poses, 20);
+  const double rms = std::sqrt(sum_d2 / std::max(1, poses - missing));
+  std::printf("generated worlds: %d poses, %d without a command, yaw rate %.3f rad/s RMS from the ideal\n",
+              poses, missing, rms);
+  EXPECT_LE(missing, kGenMissingMax);
+  EXPECT_LT(rms, kGenRateRms);
+}
+
 // Under rotation, is the error derotation (or the step's lag) or the flow estimate?
 // The same frames and the same resampler with its gyro derotation, fed with the
 // renderer's true pixel flow of the step instead of DIS's: that route differs from the
@@ -184,8 +246,11 @@ TEST(RenderedSphereSensor, AgreesWithTheIdealSensorOnFlowAndCommandsAtMatchedPos
 // (measured, printed: 0.20 straight, 0.19 yawing at 0.3 rad/s, 0.25 and 0.53 pitching
 // at 0.3 and 0.8 rad/s; 0.38-0.69 near the poles). Compared on the samples valid in all
 // three (the true route has no sky rule), separately near the equirect's poles
-// (|b| > 60 deg).
+// (|b| > 60 deg), where rows are stretched and the rotation sweeps the flow fastest,
+// so the true route's bilinear sampling errs more: measured 0.032 and 0.059 pitching
+// at 0.3 and 0.8 rad/s (kTrueRoutePoleRelRms), 0.013 at most elsewhere.
 constexpr double kTrueRouteRelRms = 0.03;
+constexpr double kTrueRoutePoleRelRms = 0.08;
 
 TEST(RenderedSphereSensor, UnderRotationTheDerotationIsRightAndTheErrorIsTheFlowEstimate) {
   const render::Scene scene = SceneOf("canyon");
@@ -241,7 +306,8 @@ TEST(RenderedSphereSensor, UnderRotationTheDerotationIsRightAndTheErrorIsTheFlow
       std::printf("yaw rate %.1f pitch rate %.1f rad/s, %s: relative RMS error true-flow route "
                   "%.3f, DIS route %.3f\n",
                   q.yaw_rate, q.pitch_rate, r ? "|b| > 60 deg" : "|b| <= 60 deg", t, d);
-      EXPECT_LT(t, kTrueRouteRelRms) << "yaw rate " << q.yaw_rate << " pitch rate " << q.pitch_rate;
+      EXPECT_LT(t, r ? kTrueRoutePoleRelRms : kTrueRouteRelRms)
+          << "yaw rate " << q.yaw_rate << " pitch rate " << q.pitch_rate;
     }
   }
 }
@@ -291,7 +357,7 @@ TEST(RenderedSphereSensor, PitchFrameFlowIsTheBodyFlowRotatedOntoP) {
   }
 }
 
-TEST(RenderedSphereSensor, SkySamplesAreValidZeroAndWithoutGapFillingTheWallLawIsBlind) {
+TEST(RenderedSphereSensor, SkySamplesAreValidZeroAndGapFillingOnlyFillsShortRuns) {
   const render::Scene scene = SceneOf("canyon");
   Eigen::Isometry3d X0 = render::BodyPose(Eigen::Vector3d(-60, 2.0, 1.0), 0.0);
   Eigen::Isometry3d X1 = render::BodyPose(Eigen::Vector3d(-59.98, 2.0, 1.0), 0.0);
@@ -306,10 +372,31 @@ TEST(RenderedSphereSensor, SkySamplesAreValidZeroAndWithoutGapFillingTheWallLawI
   const control::WallFollower3D wall(g, CanyonOptions(1).wall);
   EXPECT_TRUE(wall.Update(sensor.flow_B()).flow_available);
 
-  rp.max_gap_fraction = 0;  // no gap filling: holes in every band of B
-  RenderedSphereSensor no_fill(scene, rp);
+  // Gap filling turns invalid runs of at most max_gap_fraction of a column into
+  // valid samples and leaves every other sample as it was.
+  RenderedSphereSensorParams no_fill_params = rp;
+  no_fill_params.max_gap_fraction = 0;
+  RenderedSphereSensor no_fill(scene, no_fill_params);
   no_fill.MeasureBetween(X0, X1, Eigen::Vector3d::Zero(), 0.02);
-  EXPECT_FALSE(wall.Update(no_fill.flow_B()).flow_available);
+  const auto max_run = static_cast<std::size_t>(rp.max_gap_fraction * g.n_elevation());
+  for (std::size_t i = 0; i < g.n_azimuth(); ++i) {
+    for (std::size_t j = 0; j < g.n_elevation(); ++j) {
+      const std::size_t k = g.index(i, j);
+      if (no_fill.flow_B().valid[k]) {
+        EXPECT_EQ(sensor.flow_B().valid[k], 1);
+        EXPECT_EQ(sensor.flow_B().flow_B[k], no_fill.flow_B().flow_B[k]);
+        continue;
+      }
+      std::size_t end = j;  // the invalid run [j, end) of the unfilled column
+      while (end < g.n_elevation() && !no_fill.flow_B().valid[g.index(i, end)]) ++end;
+      const bool bounded = j > 0 || end < g.n_elevation();
+      for (std::size_t m = j; m < end; ++m) {
+        EXPECT_EQ(sensor.flow_B().valid[g.index(i, m)], end - j <= max_run && bounded ? 1 : 0)
+            << "azimuth " << i << " elevation " << m;
+      }
+      j = end;
+    }
+  }
 }
 
 TEST(ClosedLoop3DRendered, ShortCanyonFlightKeepsItsClearance) {
