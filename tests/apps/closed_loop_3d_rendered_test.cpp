@@ -79,21 +79,21 @@ void MeasureStep(RenderedSphereSensor& rendered, const control::Vehicle3D& vehic
 // - flow: RMS difference over the samples valid in both, relative to the RMS ideal
 //   flow, below kFlowRelRms = 0.5;
 // - commanded yaw rate on straight steps: within kRateAbs = 0.25 rad/s (the ideal
-//   commands there are 0.35-0.69 rad/s). Measured 0.07, 0.15 and 0.245 rad/s apart:
-//   no margin on the third pose; docs/paper-3d.md says so. The rendered commands are
+//   commands there are 0.35-0.69 rad/s). Measured 0.02, 0.10 and 0.23 rad/s apart:
+//   little margin on the third pose; docs/paper-3d.md says so. The rendered commands are
 //   the smaller (DIS underestimates the small flow of far, blurred walls).
 // - the commanded PITCH rate is not within that bound (not met, docs/paper-3d.md):
-//   measured on the straight steps below 0.19, 0.29 and 0.60 rad/s apart (ideal 0.53,
+//   measured on the straight steps below 0.14, 0.56 and 0.01 rad/s apart (ideal 0.53,
 //   0.19, 1.08); it is printed, not asserted. Not a bug of the P grid, the sky rule,
-//   the gap filling or the pole rows (each replaced by the ideal in turn,
-//   docs/paper-3d.md Section 9b; PitchFrameFlowIsTheBodyFlowRotatedOntoP below): the
-//   rendered flow of the near wall, 14-17 % RMS off, alone moves the pitch command
-//   by 0.13-0.30 rad/s, so no tighter bound is earned. With the sim's windowed bands
+//   the gap filling or the pole rows (each replaced by the ideal in turn with the
+//   former sensor settings, docs/paper-3d.md Section 9b;
+//   PitchFrameFlowIsTheBodyFlowRotatedOntoP below): the rendered flow of the near wall
+//   alone moved the pitch command by 0.13-0.30 rad/s, so no tighter bound is earned. With the sim's windowed bands
 //   (45 / 30 deg, docs/paper-3d.md Section 7b; printed too) the pitch commands are
-//   0.13, 0.22, 0.12 rad/s apart and the yaw commands 0.20, 0.13, 0.35: still no bound
+//   0.06, 0.22, 0.07 rad/s apart and the yaw commands 0.13, 0.06, 0.22: still no bound
 //   asserted; the windows pay off in closed loop, not at single poses.
 // - on turning steps (0.2-0.3 rad/s) the commands are NOT within any useful bound:
-//   measured differences up to 0.6 rad/s (a 0.3 rad/s pitch rate doubled the pitch
+//   measured differences up to 0.6 rad/s (a 0.3 rad/s pitch rate doubled the yaw
 //   command). The flow still passes kFlowRelRms; the band integrals are sensitive to
 //   the derotated flow near the equirect's pole rows, which rotation about a
 //   horizontal axis sweeps. docs/paper-3d.md reports this as not met.
@@ -243,8 +243,8 @@ TEST(RenderedSphereSensor, CommandsInGeneratedWorldsWhereverTheIdealSensorHasOne
 // ideal midpoint flow only by the chord of a 0.006 rad step and bilinear sampling
 // (kTrueRouteRelRms: measured 0.005-0.013 up to 0.8 rad/s), so derotation and timing
 // are right if it stays small while the DIS route's error grows with the rotation
-// (measured, printed: 0.20 straight, 0.19 yawing at 0.3 rad/s, 0.25 and 0.53 pitching
-// at 0.3 and 0.8 rad/s; 0.38-0.69 near the poles). Compared on the samples valid in all
+// (measured, printed: 0.14 straight, 0.29 yawing at 0.3 rad/s, 0.21 and 0.39 pitching
+// at 0.3 and 0.8 rad/s; 0.36-0.67 near the poles). Compared on the samples valid in all
 // three (the true route has no sky rule), separately near the equirect's poles
 // (|b| > 60 deg), where rows are stretched and the rotation sweeps the flow fastest,
 // so the true route's bilinear sampling errs more: measured 0.032 and 0.059 pitching
