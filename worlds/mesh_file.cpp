@@ -322,9 +322,6 @@ render::Material WithTextureFile(render::Material material, const std::string& p
 
 namespace {
 
-/// Reads the file with assimp in this process, appending to meshes and
-/// materials; `triangles_before` counts the world's triangles so far, for the
-/// budget. Path and format checks are the caller's.
 /// Leaves `importer` only the readers that claim the extension `ext` (".glb").
 /// When those refuse the bytes, assimp 5.2 goes on to guess the format from
 /// the content with every other reader, and the guesses are where malformed
@@ -355,6 +352,10 @@ void KeepOnlyReadersOf(Assimp::Importer& importer, const std::string& path,
   }
 }
 
+/// Reads the file with assimp in this process, appending to meshes and
+/// materials (and a missing texture's warning to `warnings`, unprinted);
+/// `triangles_before` counts the world's triangles so far, for the budget.
+/// Path and format checks are the caller's.
 void ImportInProcess(const std::string& path, const std::string& ext, const Eigen::Affine3d& X_WF,
                      UpAxis up, const LoadOptions& options, std::size_t triangles_before,
                      std::vector<render::Mesh>& meshes, std::vector<render::Material>& materials,
