@@ -1,6 +1,7 @@
 # One GoogleTest executable per *_test.cpp; the folder names the library it tests.
 # Files named *_e2e_test.cpp drive the `wallflow` binary and carry the label e2e;
-# *_slow_test.cpp carry the label slow (left out of the sanitizer run); *_slurm_test.cpp
+# *_slow_test.cpp carry the label slow (left out of the sanitizer run; they may drive
+# the binary too); *_slurm_test.cpp
 # the label slurm (they submit jobs to a Slurm scheduler and skip without one).
 set(area_libs
   control wallflow::control
@@ -26,7 +27,7 @@ foreach(i RANGE 0 ${last} 2)
       set(labels slurm)
     endif()
     wallflow_test(${area}_${name} SOURCES ${src} LIBS ${lib} GTest::gmock LABELS ${labels})
-    if(labels STREQUAL "e2e" OR labels STREQUAL "slurm")
+    if(labels STREQUAL "e2e" OR labels STREQUAL "slurm" OR labels STREQUAL "slow")
       add_dependencies(${area}_${name} wallflow)
       target_compile_definitions(${area}_${name} PRIVATE
         WALLFLOW_EXE="$<TARGET_FILE:wallflow>")
