@@ -263,8 +263,17 @@ void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
         end_header = true;
         break;
       }
-      double count = 0;
-      if (kw == "element" && words >> name >> count) declared += count;
+      std::string count;
+      if (kw == "element" && words >> name >> count) {
+        // A count that is not a whole number ("element 770136 2.802455", fuzz_mesh)
+        // kept assimp 5.2 busy for 12 s on a 3 KB file before it refused it.
+        if (count.find_first_not_of("0123456789") != std::string::npos) {
+          throw std::runtime_error(path + ": PLY header line " + std::to_string(i + 1) +
+                                   ": element '" + name + "' count '" + count +
+                                   "' is not a whole number");
+        }
+        declared += std::stod(count);
+      }
     }
     if (!end_header) {
       throw std::runtime_error(path + ": PLY header has no end_header line in its first 1000 lines");

@@ -49,6 +49,16 @@ TEST_F(HostileWorld, PlyHeaderWithoutEndIsRefusedBeforeAssimpSpinsOnIt) {
   ExpectError(path, "no end_header");
 }
 
+TEST_F(HostileWorld, PlyElementCountThatIsNotAWholeNumberIsRefused) {
+  // A fuzzer finding (3 KB, assimp took 12 s to refuse it): "element NAME COUNT"
+  // with a count that is not a whole number.
+  const std::string path = Write("frac.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                 "element 770136 2.802455 0.000002\nend_header\n0\n");
+  ExpectError(path, "element '770136' count '2.802455' is not a whole number",
+              path + ": PLY header line 5");
+}
+
 TEST_F(HostileWorld, PlyEndHeaderGluedToOtherBytesIsRefusedBeforeAssimpSpinsOnIt) {
   // A fuzzer finding (tests/fuzz/corpus/mesh/ply_end_header_glued): assimp does
   // not take "end_header\x06..." for the end of the header and never returns.

@@ -344,9 +344,10 @@ TEST(MeshFile, SpiderObjWithWindowsPathsLoadsAllTextures) {
 TEST(MeshFile, HeaderCountsBeyondAnyIntegerAreRefusedNamingThem) {
   const fs::path dir = TempDir("huge_counts");
   Write(dir / "huge.off", "OFF\n" + std::string(37, '8') + " 1 0\n");
-  Write(dir / "huge.ply", "ply\nformat ascii 1.0\nelement vertex 1e300\nproperty float x\nend_header\n");
+  Write(dir / "huge.ply", "ply\nformat ascii 1.0\nelement vertex " + std::string(37, '8') +
+                              "\nproperty float x\nend_header\n");
   const std::map<std::string, std::string> expected = {{"huge.off", "declares 8.89e+36 elements"},
-                                                       {"huge.ply", "declares 1e+300 elements"}};
+                                                       {"huge.ply", "declares 8.89e+36 elements"}};
   for (const auto& [name, what] : expected) {
     const std::string path = (dir / name).string();
     EXPECT_THAT([&] { LoadFile(path); },
