@@ -383,9 +383,9 @@ TEST(MeshFile, ReadAsWhatTheNameSays) {
 
   // assimp's clusterfuzz case (it begins "Caligari", but its guess was OBJ), named
   // .obj: read, and its vertices at 1.1e14 m refused.
-  const fs::path cob = dir / "clusterfuzz.obj";
-  fs::copy_file(kData + "bad/fuzzer_data/clusterfuzz-testcase-minimized-assimp_fuzzer-4751812606885888", cob);
-  EXPECT_THAT([&] { LoadFile(cob.string()); },
+  const fs::path renamed = dir / "clusterfuzz.obj";
+  fs::copy_file(kData + "bad/fuzzer_data/clusterfuzz-testcase-minimized-assimp_fuzzer-4751812606885888", renamed);
+  EXPECT_THAT([&] { LoadFile(renamed.string()); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("kMaxWorldCoordinate_m")));
   fs::remove_all(dir);
 }
