@@ -1,9 +1,12 @@
 #include "control/missing_flow_policy_2d.h"
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace wallflow::control {
 
@@ -25,6 +28,105 @@ MissingFlowPolicy2D::MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params
        << params.side_switch_ratio;
     throw std::invalid_argument(os.str());
   }
+  if (!(params.gap_fill_max_deg >= 0.0 && params.gap_fill_max_deg < 180.0)) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "missing-flow policy parameter gap_fill_max_deg must be in [0, 180), got "
+       << params.gap_fill_max_deg;
+    throw std::invalid_argument(os.str());
+  }
+  if (!(params.gap_fill_edge_deg > 0.0 && std::isfinite(params.gap_fill_edge_deg))) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "missing-flow policy parameter gap_fill_edge_deg must be positive, got "
+       << params.gap_fill_edge_deg;
+    throw std::invalid_argument(os.str());
+  }
+}
+
+namespace {
+
+// A plane at distance D whose normal is at bearing b, seen from a body moving at v
+// along +x, has flow v sin a cos(a - b) / D = sin a (P cos a + Q sin a) at the bearings
+// a whose rays meet it (P cos a + Q sin a > 0), with (P, Q) = (v / D) (cos b, sin b).
+// Least squares of (P, Q) on the samples `idx`; false if degenerate.
+bool FitPlane(const CircleFlow& flow, const std::vector<std::size_t>& idx, double* p,
+              double* q) {
+  double g11 = 0, g12 = 0, g22 = 0, r1 = 0, r2 = 0;
+  for (std::size_t i : idx) {
+    const double a = flow.grid.alpha_rad(i);
+    const double b1 = std::sin(a) * std::cos(a), b2 = std::sin(a) * std::sin(a);
+    g11 += b1 * b1;
+    g12 += b1 * b2;
+    g22 += b2 * b2;
+    r1 += b1 * flow.flow_rad_per_s[i];
+    r2 += b2 * flow.flow_rad_per_s[i];
+  }
+  const double det = g11 * g22 - g12 * g12;
+  if (!(det > 1e-12 * (g11 + g22) * (g11 + g22))) return false;
+  *p = (g22 * r1 - g12 * r2) / det;
+  *q = (g11 * r2 - g12 * r1) / det;
+  return std::isfinite(*p) && std::isfinite(*q);
+}
+
+}  // namespace
+
+CircleFlow MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) const {
+  const std::size_t n = flow.size();
+  if (params_.gap_fill_max_deg <= 0.0 || flow.valid.size() != n) return flow;
+  std::size_t first_valid = n;
+  for (std::size_t i = 0; i < n && first_valid == n; ++i) {
+    if (flow.valid[i]) first_valid = i;
+  }
+  if (first_valid == n) return flow;  // nothing measured: no edges
+  const double step_deg = 360.0 / static_cast<double>(n);
+  const auto max_run = static_cast<std::size_t>(std::floor(params_.gap_fill_max_deg / step_deg));
+  const std::size_t edge = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(params_.gap_fill_edge_deg / step_deg)));
+  CircleFlow out = flow;
+  // Walk the circle once from a measured sample; each run of unmeasured samples is
+  // bounded by measured ones.
+  std::size_t k = 0;
+  while (k < n) {
+    const std::size_t i = (first_valid + k) % n;
+    if (flow.valid[i]) {
+      ++k;
+      continue;
+    }
+    std::size_t len = 0;
+    while (k + len < n && !flow.valid[(first_valid + k + len) % n]) ++len;
+    const std::size_t begin = i;  // first unmeasured; the run is begin .. begin + len - 1
+    k += len;
+    if (len > max_run) continue;
+    std::vector<std::size_t> idx;
+    for (std::size_t j = 1; j <= edge; ++j) {  // before the run
+      const std::size_t s = (begin + n - j) % n;
+      if (!flow.valid[s]) break;
+      idx.push_back(s);
+    }
+    for (std::size_t j = 0; j < edge; ++j) {  // after it
+      const std::size_t s = (begin + len + j) % n;
+      if (!flow.valid[s]) break;
+      idx.push_back(s);
+    }
+    double p = 0, q = 0;
+    if (!FitPlane(flow, idx, &p, &q)) continue;
+    const auto in_front = [&](std::size_t s) {
+      const double a = flow.grid.alpha_rad(s);
+      return p * std::cos(a) + q * std::sin(a) > 0.0;
+    };
+    bool ok = true;
+    for (std::size_t s : idx) ok = ok && in_front(s);
+    for (std::size_t j = 0; j < len && ok; ++j) ok = in_front((begin + j) % n);
+    if (!ok) continue;
+    for (std::size_t j = 0; j < len; ++j) {
+      const std::size_t s = (begin + j) % n;
+      const double a = flow.grid.alpha_rad(s);
+      out.flow_rad_per_s[s] = std::sin(a) * (p * std::cos(a) + q * std::sin(a));
+      out.valid[s] = 1;
+    }
+  }
+  return out;
 }
 
 ExtendedFlow MissingFlowPolicy2D::Kappa(const CircleFlow& flow, const WallBelief2D& belief) const {

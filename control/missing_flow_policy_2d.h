@@ -2,11 +2,11 @@
 /// \file
 /// The missing-flow policy: the third of the 2D controller's three parts
 /// (control/wall_controller_2d.h). What the controller does where the flow it needs
-/// was not measured (textureless surfaces, rays out of view): how kappa treats a pair
-/// with one member missing, the far-wall test, the side hold, the kinematic floor in
-/// the distance regulation, and what to steer on when nothing usable is left.
-/// Stateless: every decision is a function of the step's fit and the believed wall
-/// (control/wall_estimator_2d.h). docs/closed-loop.md, "The missing-flow policy".
+/// was not measured (textureless surfaces, rays out of view): gaps filled by the plane
+/// through their edges, how kappa treats a pair with one member missing, the far-wall
+/// test, the side hold, the kinematic floor in the distance regulation, and what to
+/// steer on when nothing usable is left. Stateless: every decision is a function of
+/// the step's flow, its fit and the believed wall (control/wall_estimator_2d.h). docs/closed-loop.md, "The missing-flow policy".
 
 #include "control/wall_estimator_2d.h"
 #include "control/wall_law_2d.h"
@@ -45,6 +45,15 @@ struct MissingFlowPolicy2DParams {
   /// the flow's noise). 1: the paper (the smaller E). In (0, 1].
   double side_switch_ratio = 1.0;
   NoDataAction no_data = NoDataAction::kStraight;
+  /// Gap filling: a run of unmeasured bearings at most this wide (degrees), with
+  /// measured flow on both sides, is taken to be one plane through its edges: the
+  /// plane's flow sin a (P cos a + Q sin a) is fitted to the gap_fill_edge_deg of
+  /// measured samples either side and stands in for the run (FillGaps). 0: off.
+  /// In [0, 180).
+  double gap_fill_max_deg = 0.0;
+  /// The measured samples either side of a gap the plane is fitted to, degrees (at
+  /// least one sample a side). > 0.
+  double gap_fill_edge_deg = 9.0;
 };
 
 /// The policy's decisions. Value type.
@@ -52,6 +61,14 @@ class MissingFlowPolicy2D {
  public:
   /// Throws std::invalid_argument naming the first bad parameter and its value.
   explicit MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params);
+
+  /// `flow` with every gap FillGaps's rule accepts filled by the plane through its
+  /// edges (and marked valid); `flow` itself when gap filling is off. A gap is kept
+  /// unmeasured if it is wider than gap_fill_max_deg, if the fitted plane does not lie
+  /// in front of every bearing of the gap and of its edges (the edges are then not on
+  /// one surface), or if the fit is degenerate. The fill is exact for a plane and needs
+  /// no speed: flow is v / distance and the plane's distance scales with v.
+  CircleFlow FillGaps(const CircleFlow& flow) const;
 
   /// Eq (1) by antipode_policy (the believed wall's heading when `belief` is valid).
   ExtendedFlow Kappa(const CircleFlow& flow, const WallBelief2D& belief) const;

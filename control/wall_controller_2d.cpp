@@ -28,6 +28,7 @@ WallController2DParams PresetParams(ControllerPreset preset, const WallLaw2DPara
   p.policy.side_hold_coverage = 0.3;
   p.policy.side_switch_ratio = 0.3;
   p.policy.no_data = NoDataAction::kBelievedWall;
+  p.policy.gap_fill_max_deg = 170.0;
   p.estimator.belief_filter = true;
   p.estimator.belief_min_coverage = 0.1;
   return p;
@@ -55,7 +56,9 @@ bool WallController2D::TakesFit(const Command2D& command) {
   return command.flow_available && !command.held && !command.far_fit;
 }
 
-Command2D WallController2D::Command(const CircleFlow& flow, const WallBelief2D& belief) const {
+Command2D WallController2D::Command(const CircleFlow& measured,
+                                     const WallBelief2D& belief) const {
+  const CircleFlow flow = policy_.FillGaps(measured);
   const BearingGrid& grid = flow.grid;
   const ExtendedFlow ext = policy_.Kappa(flow, belief);
   const SingleWallFit fit = FitSingleWall(grid, ext);

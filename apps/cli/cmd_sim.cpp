@@ -26,7 +26,8 @@ struct SimArgs {
                       preset = "auto", max_triangles;
   // Expert overrides of the preset; empty: the preset's value.
   std::string antipode_policy, limit_mu_drop, lambda_on_regulated_mu, far_fit_ratio,
-      side_hold_coverage, side_switch_ratio, no_data, belief_filter, belief_min_coverage, looming_reflex;
+      side_hold_coverage, side_switch_ratio, gap_fill, gap_fill_edge, no_data, belief_filter,
+      belief_min_coverage, looming_reflex;
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -61,6 +62,8 @@ void SetControllerOverrides(const SimArgs& a, loop::SimConfig* c) {
   c->far_fit_ratio = ParseOptional(a.far_fit_ratio, "--far-fit-ratio");
   c->side_hold_coverage = ParseOptional(a.side_hold_coverage, "--side-hold-coverage");
   c->side_switch_ratio = ParseOptional(a.side_switch_ratio, "--side-switch-ratio");
+  c->gap_fill_max_deg = ParseOptional(a.gap_fill, "--gap-fill");
+  c->gap_fill_edge_deg = ParseOptional(a.gap_fill_edge, "--gap-fill-edge");
   if (!a.no_data.empty()) c->no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
   c->belief_filter = ParseOnOff(a.belief_filter, "--belief-filter");
   c->belief_min_coverage = ParseOptional(a.belief_min_coverage, "--belief-min-coverage");
@@ -184,6 +187,13 @@ void AddControllerOverrides(CLI::App* sub, SimArgs* a) {
                   std::string(expert) + "hysteresis of the left/right switch: move to the other "
                   "side only where its cost E is below this fraction of the believed side's "
                   "(paper 1 = the smaller E)");
+  sub->add_option("--gap-fill", a->gap_fill,
+                  std::string(expert) + "fill each run of unmeasured bearings up to this wide "
+                  "(degrees) with the flow of the plane through its measured edges (robust 170, "
+                  "paper 0 = off)");
+  sub->add_option("--gap-fill-edge", a->gap_fill_edge,
+                  std::string(expert) + "the measured bearings either side of a gap the plane is "
+                  "fitted to (degrees, both presets 9)");
   sub->add_option("--no-data", a->no_data,
                   std::string(expert) + "with no usable sample: straight (q = 0; paper) or belief "
                   "(the law on the believed wall; robust)");

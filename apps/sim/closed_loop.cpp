@@ -200,6 +200,8 @@ control::WallController2DParams ControllerParams(const SimConfig& c) {
   f.side_hold_coverage = c.side_hold_coverage.value_or(f.side_hold_coverage);
   f.side_switch_ratio = c.side_switch_ratio.value_or(f.side_switch_ratio);
   f.no_data = c.no_data.value_or(f.no_data);
+  f.gap_fill_max_deg = c.gap_fill_max_deg.value_or(f.gap_fill_max_deg);
+  f.gap_fill_edge_deg = c.gap_fill_edge_deg.value_or(f.gap_fill_edge_deg);
   control::WallEstimator2DParams& e = p.estimator;
   e.belief_filter = c.belief_filter.value_or(e.belief_filter);
   e.belief_min_coverage = c.belief_min_coverage.value_or(e.belief_min_coverage);
@@ -216,6 +218,8 @@ void AddControllerJson(const SimConfig& c, nlohmann::ordered_json& j) {
   j["side_hold_coverage"] = p.policy.side_hold_coverage;
   j["side_switch_ratio"] = p.policy.side_switch_ratio;
   j["no_data"] = NoDataActionName(p.policy.no_data);
+  j["gap_fill_max_deg"] = p.policy.gap_fill_max_deg;
+  j["gap_fill_edge_deg"] = p.policy.gap_fill_edge_deg;
   j["belief_filter"] = p.estimator.belief_filter;
   j["belief_min_coverage"] = p.estimator.belief_min_coverage;
   j["looming_reflex"] = p.reflex.enabled;
@@ -235,6 +239,14 @@ void ValidateSimConfig(const SimConfig& c) {
   if (c.side_switch_ratio && !(*c.side_switch_ratio > 0.0 && *c.side_switch_ratio <= 1.0)) {
     throw std::invalid_argument(
         fmt::format("--side-switch-ratio: must be in (0, 1], got {}", *c.side_switch_ratio));
+  }
+  if (c.gap_fill_max_deg && !(*c.gap_fill_max_deg >= 0.0 && *c.gap_fill_max_deg < 180.0)) {
+    throw std::invalid_argument(
+        fmt::format("--gap-fill: must be in [0, 180) degrees, got {}", *c.gap_fill_max_deg));
+  }
+  if (c.gap_fill_edge_deg && !(*c.gap_fill_edge_deg > 0.0 && *c.gap_fill_edge_deg <= 90.0)) {
+    throw std::invalid_argument(fmt::format("--gap-fill-edge: must be in (0, 90] degrees, got {}",
+                                            *c.gap_fill_edge_deg));
   }
   if (c.sensor != "ideal" && c.sensor != "rendered") {
     throw std::invalid_argument(

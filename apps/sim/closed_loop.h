@@ -65,6 +65,8 @@ struct SimConfig {
   std::optional<double> far_fit_ratio;
   std::optional<double> side_hold_coverage;
   std::optional<double> side_switch_ratio;
+  std::optional<double> gap_fill_max_deg;
+  std::optional<double> gap_fill_edge_deg;
   std::optional<control::NoDataAction> no_data;
   std::optional<bool> belief_filter;
   std::optional<double> belief_min_coverage;

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <vector>
 #include <numbers>
 #include <string>
 
@@ -233,6 +235,140 @@ TEST(MissingFlowPolicy2D, BadParametersThrowNamingThem) {
     p.side_switch_ratio = ratio;
     EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument) << ratio;
   }
+  for (const double width : {-1.0, 180.0, 400.0}) {
+    MissingFlowPolicy2DParams p;
+    p.gap_fill_max_deg = width;
+    EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument) << width;
+  }
+  MissingFlowPolicy2DParams p;
+  p.gap_fill_edge_deg = 0.0;
+  EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument);
+}
+
+// Translational flow at the bearings of `grid` for a vehicle at the origin moving at
+// v along +x inside the axis-aligned box x in [x0, x1], y in [y0, y1] (x0 < 0 < x1,
+// y0 < 0 < y1): v sin a / range, the range cast to the nearest box wall.
+CircleFlow BoxFlow(const BearingGrid& grid, double v, double x0, double x1, double y0,
+                   double y1) {
+  CircleFlow f(grid.size());
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const double a = grid.alpha_rad(i), c = std::cos(a), s = std::sin(a);
+    double r = std::numeric_limits<double>::infinity();
+    if (c > 0) r = std::min(r, x1 / c);
+    if (c < 0) r = std::min(r, x0 / c);
+    if (s > 0) r = std::min(r, y1 / s);
+    if (s < 0) r = std::min(r, y0 / s);
+    f.flow_rad_per_s[i] = v * s / r;
+  }
+  return f;
+}
+
+TEST(MissingFlowPolicy2D, GapFillingRestoresThePlaneThroughTheGapsEdges) {
+  // One wall at every heading and distance, a run of 5-33 bearings (22.5-148.5 deg)
+  // unmeasured where the wall is seen: the plane fitted to the edges is the wall, so
+  // the filled flow is SingleWallFlow to rounding, with no knowledge of v.
+  const BearingGrid grid(80);
+  MissingFlowPolicy2DParams pp;
+  pp.gap_fill_max_deg = 170.0;
+  const MissingFlowPolicy2D policy(pp);
+  int filled_runs = 0;
+  for (const double theta : {0.0, 0.4, 1.2, 2.5, kPi, 3.6, 5.9}) {
+    for (const double mu : {0.1, 0.5, 2.0}) {
+      for (const std::size_t len : {5u, 12u, 33u}) {
+        for (std::size_t begin = 0; begin < grid.size(); begin += 7) {
+          CircleFlow f = SingleWallCircleFlow(grid, theta, mu);
+          // Only runs whose bearings and edge samples all see the wall.
+          bool sees = true;
+          for (std::size_t j = 0; j < len + 8; ++j) {
+            const double a = grid.alpha_rad((begin + grid.size() - 4 + j) % grid.size());
+            sees = sees && std::sin(a + theta) > 0.05;
+          }
+          if (!sees) continue;
+          for (std::size_t j = 0; j < len; ++j) f.valid[(begin + j) % grid.size()] = 0;
+          const CircleFlow g = policy.FillGaps(f);
+          ++filled_runs;
+          for (std::size_t i = 0; i < grid.size(); ++i) {
+            ASSERT_EQ(g.valid[i], 1) << theta << " " << mu << " " << begin << " " << i;
+            EXPECT_NEAR(g.flow_rad_per_s[i], SingleWallFlow(grid.alpha_rad(i), theta, mu),
+                        1e-12 * mu);
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(filled_runs, 100);
+}
+
+TEST(MissingFlowPolicy2D, ATexturelessStretchOfTheWallAheadIsRestoredAndCommandedOn) {
+  // A box room, the vehicle 1 m from the left wall heading at the wall 2 m ahead, whose
+  // stretch y in [-1.2, 0.55] is textureless (the ten bearings from -29.25 to 11.25 deg unmeasured). Both
+  // edges of that run lie on the wall ahead for two samples (9 deg), so the fill is
+  // the wall's ray-cast flow and the composed controller commands what it commands
+  // with every bearing measured; without the fill the wall ahead is not seen.
+  const BearingGrid grid(80);
+  const double v = 0.5;
+  const CircleFlow truth = BoxFlow(grid, v, -4.0, 2.0, -3.0, 1.0);
+  CircleFlow f = truth;
+  std::size_t unmeasured = 0;
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const double a = grid.alpha_rad(i), y = 2.0 * std::tan(a);
+    if (std::cos(a) > 0 && y > -1.2 && y < 0.55) {
+      f.valid[i] = 0;
+      ++unmeasured;
+    }
+  }
+  ASSERT_EQ(unmeasured, 10u);
+  WallController2DParams p = PresetParams(ControllerPreset::kRobust, WallLaw2DParams{});
+  p.law.mu_ref_per_s = v / 1.0;
+  p.policy.gap_fill_max_deg = 170.0;
+  p.policy.gap_fill_edge_deg = 9.0;
+  const MissingFlowPolicy2D policy(p.policy);
+  const CircleFlow g = policy.FillGaps(f);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    ASSERT_EQ(g.valid[i], 1) << i;
+    EXPECT_NEAR(g.flow_rad_per_s[i], truth.flow_rad_per_s[i], 1e-12) << i;
+  }
+  const WallController2D with(p);
+  const Command2D filled = with.Command(f, WallBelief2D{});
+  const Command2D measured = with.Command(truth, WallBelief2D{});
+  EXPECT_NEAR(filled.yaw_rate_rad_per_s, measured.yaw_rate_rad_per_s, 1e-9);
+  EXPECT_NEAR(filled.mu_per_s, measured.mu_per_s, 1e-9);
+  p.policy.gap_fill_max_deg = 0.0;
+  const Command2D unfilled = WallController2D(p).Command(f, WallBelief2D{});
+  // Without the fill the fit misses most of the approach to the wall ahead (0.03 rad
+  // against 0.12) and the command turns towards the side wall (0.096 rad/s against 0.024).
+  EXPECT_LT(unfilled.fit.theta_rad, 0.5 * measured.fit.theta_rad);
+  EXPECT_GT(unfilled.yaw_rate_rad_per_s - measured.yaw_rate_rad_per_s, 0.05);
+}
+
+TEST(MissingFlowPolicy2D, GapFillingKeepsWhatNoPlaneInFrontExplains) {
+  const BearingGrid grid(80);
+  MissingFlowPolicy2DParams pp;
+  pp.gap_fill_max_deg = 90.0;
+  const MissingFlowPolicy2D policy(pp);
+  // A run wider than the bound stays unmeasured.
+  CircleFlow wide = SingleWallCircleFlow(grid, 0.0, 0.5);
+  for (std::size_t i = 10; i < 31; ++i) wide.valid[i] = 0;  // 94.5 deg
+  EXPECT_EQ(policy.FillGaps(wide).valid, wide.valid);
+  CircleFlow narrow = wide;
+  narrow.valid[10] = 1;  // 90 deg
+  EXPECT_EQ(policy.FillGaps(narrow).valid, std::vector<std::uint8_t>(grid.size(), 1));
+  // A run between measured zero flow (rays into open space): no plane is in front.
+  CircleFlow open = SingleWallCircleFlow(grid, 0.0, 0.5);
+  for (std::size_t i = 50; i < 60; ++i) open.valid[i] = 0;  // bearings 225-270 deg
+  EXPECT_EQ(policy.FillGaps(open).valid, open.valid);
+  // Edges on two surfaces that no plane in front joins: the wall on the left at
+  // 1 m and, across the gap, flow of the opposite sign (the edge samples of the right
+  // of the gap moved towards the front instead of the back).
+  CircleFlow torn = SingleWallCircleFlow(grid, 0.0, 0.5);
+  for (std::size_t i = 14; i < 26; ++i) torn.valid[i] = 0;
+  for (std::size_t i = 26; i < 30; ++i) torn.flow_rad_per_s[i] = -torn.flow_rad_per_s[i];
+  EXPECT_EQ(policy.FillGaps(torn).valid, torn.valid);
+  // Nothing measured, and gap filling off: the flow comes back as it was.
+  CircleFlow none(grid.size());
+  none.valid.assign(grid.size(), 0);
+  EXPECT_EQ(policy.FillGaps(none).valid, none.valid);
+  EXPECT_EQ(MissingFlowPolicy2D(MissingFlowPolicy2DParams{}).FillGaps(wide).valid, wide.valid);
 }
 
 }  // namespace
