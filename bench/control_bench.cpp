@@ -1,6 +1,7 @@
 // Google Benchmark of the 2D controller: one WallLaw2D::Update at the paper's
 // 80 bearings (full flow, and with a textureless gap that forces the Section 3
-// form), for each singular-angle treatment and the switching mode.
+// form), for each singular-angle treatment and the switching mode; and one step of
+// the composed WallController2D at each preset (the robust one fills the gaps).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 
 #include "control/qcurve.h"
 #include "control/single_wall.h"
+#include "control/wall_controller_2d.h"
 #include "control/wall_law_2d.h"
 
 namespace {
@@ -50,6 +52,24 @@ BENCHMARK(BM_Update)
     ->Args({1, 1, 1})
     ->Args({0, 1, 0})
     ->Args({0, 1, 2});
+
+void BM_ControllerStep(benchmark::State& state) {
+  const auto preset = state.range(1) ? ControllerPreset::kRobust : ControllerPreset::kPaper;
+  WallController2D controller(PresetParams(preset));
+  const CircleFlow f = NoisyFlow(80, state.range(0) != 0);
+  for (auto _ : state) {
+    ControlStep2D s = controller.Step(f, 0.0, 0.5, 0.05);
+    benchmark::DoNotOptimize(s);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+// Args: gap (0 full / 1 textureless gaps), preset (0 paper / 1 robust).
+BENCHMARK(BM_ControllerStep)
+    ->ArgNames({"gap", "robust"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({1, 1});
 
 }  // namespace
 
