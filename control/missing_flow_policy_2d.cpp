@@ -35,6 +35,13 @@ MissingFlowPolicy2D::MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params
        << params.gap_fill_max_deg;
     throw std::invalid_argument(os.str());
   }
+  if (!(params.gap_fill_max_gain >= 0.0 && std::isfinite(params.gap_fill_max_gain))) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "missing-flow policy parameter gap_fill_max_gain must be >= 0, got "
+       << params.gap_fill_max_gain;
+    throw std::invalid_argument(os.str());
+  }
   if (!(params.gap_fill_edge_deg > 0.0 && std::isfinite(params.gap_fill_edge_deg))) {
     std::ostringstream os;
     os.precision(17);
@@ -50,8 +57,19 @@ namespace {
 // along +x, has flow v sin a cos(a - b) / D = sin a (P cos a + Q sin a) at the bearings
 // a whose rays meet it (P cos a + Q sin a > 0), with (P, Q) = (v / D) (cos b, sin b).
 // Least squares of (P, Q) on the samples `idx`; false if degenerate.
-bool FitPlane(const CircleFlow& flow, const std::vector<std::size_t>& idx, double* p,
-              double* q) {
+struct PlaneFit {
+  double p = 0, q = 0;
+  double g11 = 0, g12 = 0, g22 = 0;  // the Gram matrix of the basis over the samples
+  /// sqrt(b^T G^-1 b) at bearing a: the fitted flow's noise there in units of one
+  /// sample's noise.
+  double Gain(double a) const {
+    const double b1 = std::sin(a) * std::cos(a), b2 = std::sin(a) * std::sin(a);
+    const double det = g11 * g22 - g12 * g12;
+    return std::sqrt((g22 * b1 * b1 - 2.0 * g12 * b1 * b2 + g11 * b2 * b2) / det);
+  }
+};
+
+bool FitPlane(const CircleFlow& flow, const std::vector<std::size_t>& idx, PlaneFit* fit) {
   double g11 = 0, g12 = 0, g22 = 0, r1 = 0, r2 = 0;
   for (std::size_t i : idx) {
     const double a = flow.grid.alpha_rad(i);
@@ -64,9 +82,12 @@ bool FitPlane(const CircleFlow& flow, const std::vector<std::size_t>& idx, doubl
   }
   const double det = g11 * g22 - g12 * g12;
   if (!(det > 1e-12 * (g11 + g22) * (g11 + g22))) return false;
-  *p = (g22 * r1 - g12 * r2) / det;
-  *q = (g11 * r2 - g12 * r1) / det;
-  return std::isfinite(*p) && std::isfinite(*q);
+  fit->p = (g22 * r1 - g12 * r2) / det;
+  fit->q = (g11 * r2 - g12 * r1) / det;
+  fit->g11 = g11;
+  fit->g12 = g12;
+  fit->g22 = g22;
+  return std::isfinite(fit->p) && std::isfinite(fit->q);
 }
 
 }  // namespace
@@ -109,11 +130,11 @@ CircleFlow MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) const {
       if (!flow.valid[s]) break;
       idx.push_back(s);
     }
-    double p = 0, q = 0;
-    if (!FitPlane(flow, idx, &p, &q)) continue;
+    PlaneFit fit;
+    if (!FitPlane(flow, idx, &fit)) continue;
     const auto in_front = [&](std::size_t s) {
       const double a = flow.grid.alpha_rad(s);
-      return p * std::cos(a) + q * std::sin(a) > 0.0;
+      return fit.p * std::cos(a) + fit.q * std::sin(a) > 0.0;
     };
     bool ok = true;
     for (std::size_t s : idx) ok = ok && in_front(s);
@@ -122,7 +143,10 @@ CircleFlow MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) const {
     for (std::size_t j = 0; j < len; ++j) {
       const std::size_t s = (begin + j) % n;
       const double a = flow.grid.alpha_rad(s);
-      out.flow_rad_per_s[s] = std::sin(a) * (p * std::cos(a) + q * std::sin(a));
+      if (params_.gap_fill_max_gain > 0.0 && !(fit.Gain(a) <= params_.gap_fill_max_gain)) {
+        continue;
+      }
+      out.flow_rad_per_s[s] = std::sin(a) * (fit.p * std::cos(a) + fit.q * std::sin(a));
       out.valid[s] = 1;
     }
   }

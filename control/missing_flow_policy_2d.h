@@ -54,6 +54,12 @@ struct MissingFlowPolicy2DParams {
   /// The measured samples either side of a gap the plane is fitted to, degrees (at
   /// least one sample a side). > 0.
   double gap_fill_edge_deg = 9.0;
+  /// A bearing of a gap is filled only where the plane's flow there is known to within
+  /// this many times one edge sample's noise: sqrt(b^T G^-1 b) <= gap_fill_max_gain,
+  /// b = (sin a cos a, sin^2 a) and G the Gram matrix of the edge samples (a wide gap
+  /// seen from near its middle has edges at grazing bearings, whose flow says little
+  /// of the plane's distance). 0: no bound. >= 0.
+  double gap_fill_max_gain = 0.0;
 };
 
 /// The policy's decisions. Value type.

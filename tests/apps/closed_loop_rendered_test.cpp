@@ -202,10 +202,14 @@ TEST(ClosedLoopRendered, TheBeliefFollowsTheTrueWallThroughTheTexturelessSection
   // truth is unambiguous. Bounds: the belief's measured heading error is 1-3 deg
   // (docs/closed-loop.md, "The wall estimator"), its distance 10-20 % long (the
   // rendered mu is biased low, so v / mu overestimates d); kThetaMedian/kTheta90 and
-  // the distance ratio leave a factor ~2. Through the sections, where nothing is usable, the same bounds must hold
-  // (the dead reckoning on the gyro). Measured: median 1.5 deg, 90th percentile 4.0 deg,
-  // distance ratio 1.15; with the last fit as the belief (`--belief-filter off
-  // --belief-min-coverage 0`) 5.3 and 11.9 deg, outside both heading bounds.
+  // the distance ratio leave a factor ~2 over the flight without gap filling. Through the
+  // sections, where what the gap filling leaves unmeasured is steered on the belief, the
+  // same bounds must hold (the dead reckoning on the gyro). Measured: median 2.6 deg,
+  // 90th percentile 7.2 deg, distance ratio 1.09 (with `--gap-fill 0` 1.5 deg, 4.0 deg,
+  // 1.15: across the long sections the filled plane is extrapolated from grazing edges,
+  // docs/closed-loop.md); with the last fit as the belief and no gap filling
+  // (`--belief-filter off --belief-min-coverage 0 --gap-fill 0`) 5.3 and 11.9 deg,
+  // outside both heading bounds.
   constexpr double kThetaMedian_deg = 4.0, kTheta90_deg = 10.0, kCornerClear_m = 2.0;
   constexpr double kRatioLo = 0.95, kRatioHi = 1.35;
   SimConfig c = RenderedConfig("gaps", 60.0);

@@ -243,6 +243,9 @@ TEST(MissingFlowPolicy2D, BadParametersThrowNamingThem) {
   MissingFlowPolicy2DParams p;
   p.gap_fill_edge_deg = 0.0;
   EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument);
+  p = {};
+  p.gap_fill_max_gain = -1.0;
+  EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument);
 }
 
 // Translational flow at the bearings of `grid` for a vehicle at the origin moving at
@@ -339,6 +342,35 @@ TEST(MissingFlowPolicy2D, ATexturelessStretchOfTheWallAheadIsRestoredAndCommande
   // against 0.12) and the command turns towards the side wall (0.096 rad/s against 0.024).
   EXPECT_LT(unfilled.fit.theta_rad, 0.5 * measured.fit.theta_rad);
   EXPECT_GT(unfilled.yaw_rate_rad_per_s - measured.yaw_rate_rad_per_s, 0.05);
+}
+
+TEST(MissingFlowPolicy2D, TheGainBoundKeepsTheMiddleOfAGapWhoseEdgesAreGrazing) {
+  // The wall on the left at 1 m, parallel, unmeasured from 24.75 to 155.25 deg: the
+  // edges' flow is at grazing bearings and says little of the wall's distance. The
+  // plane's flow at bearing a has noise gain sqrt(b^T G^-1 b) in units of one
+  // sample's: 1.09 next to an edge, 2.1 at 38 deg, 5.0 in the middle. With a bound of
+  // 2 the bearings near the edges are filled (exactly) and the middle stays
+  // unmeasured; with none the whole run is filled.
+  const BearingGrid grid(80);
+  CircleFlow f = SingleWallCircleFlow(grid, 0.0, 0.5);
+  for (std::size_t i = 5; i < 35; ++i) f.valid[i] = 0;
+  MissingFlowPolicy2DParams pp;
+  pp.gap_fill_max_deg = 170.0;
+  const CircleFlow all = MissingFlowPolicy2D(pp).FillGaps(f);
+  EXPECT_EQ(all.valid, std::vector<std::uint8_t>(grid.size(), 1));
+  pp.gap_fill_max_gain = 2.0;
+  const CircleFlow bounded = MissingFlowPolicy2D(pp).FillGaps(f);
+  EXPECT_EQ(bounded.valid[5], 1);
+  EXPECT_EQ(bounded.valid[6], 1);
+  EXPECT_EQ(bounded.valid[8], 0);
+  EXPECT_EQ(bounded.valid[34], 1);
+  EXPECT_EQ(bounded.valid[19], 0);  // 87.75 deg
+  EXPECT_EQ(bounded.valid[20], 0);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    if (bounded.valid[i]) {
+      EXPECT_NEAR(bounded.flow_rad_per_s[i], SingleWallFlow(grid.alpha_rad(i), 0.0, 0.5), 1e-12);
+    }
+  }
 }
 
 TEST(MissingFlowPolicy2D, GapFillingKeepsWhatNoPlaneInFrontExplains) {
