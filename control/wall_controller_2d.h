@@ -21,7 +21,8 @@ namespace wallflow::control {
 ///   kinematic floor on the regulated mu (MissingFlowPolicy2DParams::limit_mu_drop),
 ///   with which the paper's figures are reproduced (docs/paper-2d.md).
 /// kRobust: for flow measured through a camera, where textureless surfaces leave
-///   bearings unmeasured: the believed-wall antipode policy, lambda on the bounded mu,
+///   bearings unmeasured: gaps up to 170 deg filled by the plane through their edges,
+///   the believed-wall antipode policy, lambda on the bounded mu,
 ///   the far-wall test (0.7), side hold (0.3) and side-switch hysteresis (0.3), the
 ///   filtered belief of fits of coverage >= 0.1, and the law on the believed wall when
 ///   nothing usable is left.

@@ -187,6 +187,11 @@ TEST(ClosedLoop, BadControllerOptionsNameTheOption) {
               HasSubstr("--side-switch-ratio"));
   EXPECT_THAT(message([](SimConfig& c) { c.belief_min_coverage = NAN; }),
               HasSubstr("--belief-min-coverage"));
+  EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_max_deg = 180.0; }), HasSubstr("--gap-fill"));
+  EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_edge_deg = 0.0; }),
+              HasSubstr("--gap-fill-edge"));
+  EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_max_gain = -1.0; }),
+              HasSubstr("--gap-fill-gain"));
   EXPECT_THROW(ParseAntipodePolicy("one-sided", "--antipode-policy"), std::invalid_argument);
   EXPECT_THROW(ParseNoDataAction("away", "--no-data"), std::invalid_argument);
 }
