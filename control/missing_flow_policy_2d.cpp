@@ -2,53 +2,37 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <optional>
 #include <utility>
 #include <vector>
+
+#include "control/format.h"
 
 namespace wallflow::control {
 
 MissingFlowPolicy2D::MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params)
     : params_(params) {
+  const auto check = [](bool ok, const char* name, double value, const char* range) {
+    if (!ok) {
+      throw std::invalid_argument(std::string("missing-flow policy parameter ") + name +
+                                  " must be " + range + ", got " + ExactNumber(value));
+    }
+  };
   for (const auto& [value, name] : {std::pair{params.far_fit_ratio, "far_fit_ratio"},
                                     std::pair{params.side_hold_coverage, "side_hold_coverage"}}) {
-    if (!(value >= 0.0 && value <= 1.0)) {
-      std::ostringstream os;
-      os.precision(17);
-      os << "missing-flow policy parameter " << name << " must be in [0, 1], got " << value;
-      throw std::invalid_argument(os.str());
-    }
+    check(value >= 0.0 && value <= 1.0, name, value, "in [0, 1]");
   }
-  if (!(params.side_switch_ratio > 0.0 && params.side_switch_ratio <= 1.0)) {
-    std::ostringstream os;
-    os.precision(17);
-    os << "missing-flow policy parameter side_switch_ratio must be in (0, 1], got "
-       << params.side_switch_ratio;
-    throw std::invalid_argument(os.str());
-  }
-  if (!(params.gap_fill_max_deg >= 0.0 && params.gap_fill_max_deg < 180.0)) {
-    std::ostringstream os;
-    os.precision(17);
-    os << "missing-flow policy parameter gap_fill_max_deg must be in [0, 180), got "
-       << params.gap_fill_max_deg;
-    throw std::invalid_argument(os.str());
-  }
-  if (!(params.gap_fill_max_gain >= 0.0 && std::isfinite(params.gap_fill_max_gain))) {
-    std::ostringstream os;
-    os.precision(17);
-    os << "missing-flow policy parameter gap_fill_max_gain must be >= 0, got "
-       << params.gap_fill_max_gain;
-    throw std::invalid_argument(os.str());
-  }
-  if (!(params.gap_fill_edge_deg > 0.0 && std::isfinite(params.gap_fill_edge_deg))) {
-    std::ostringstream os;
-    os.precision(17);
-    os << "missing-flow policy parameter gap_fill_edge_deg must be positive, got "
-       << params.gap_fill_edge_deg;
-    throw std::invalid_argument(os.str());
-  }
+  check(params.side_switch_ratio > 0.0 && params.side_switch_ratio <= 1.0, "side_switch_ratio",
+        params.side_switch_ratio, "in (0, 1]");
+  check(params.gap_fill_max_deg >= 0.0 && params.gap_fill_max_deg < 180.0, "gap_fill_max_deg",
+        params.gap_fill_max_deg, "in [0, 180)");
+  check(params.gap_fill_max_gain >= 0.0 && std::isfinite(params.gap_fill_max_gain),
+        "gap_fill_max_gain", params.gap_fill_max_gain, ">= 0");
+  check(params.gap_fill_edge_deg > 0.0 && std::isfinite(params.gap_fill_edge_deg),
+        "gap_fill_edge_deg", params.gap_fill_edge_deg, "positive");
 }
 
 namespace {
@@ -92,19 +76,20 @@ bool FitPlane(const CircleFlow& flow, const std::vector<std::size_t>& idx, Plane
 
 }  // namespace
 
-CircleFlow MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) const {
+std::optional<CircleFlow> MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) const {
   const std::size_t n = flow.size();
-  if (params_.gap_fill_max_deg <= 0.0 || flow.valid.size() != n) return flow;
-  std::size_t first_valid = n;
-  for (std::size_t i = 0; i < n && first_valid == n; ++i) {
-    if (flow.valid[i]) first_valid = i;
+  if (params_.gap_fill_max_deg <= 0.0 || flow.valid.size() != n) return std::nullopt;
+  const auto first = std::find(flow.valid.begin(), flow.valid.end(), std::uint8_t{1});
+  if (first == flow.valid.end()) return std::nullopt;  // nothing measured: no edges
+  if (std::find(flow.valid.begin(), flow.valid.end(), std::uint8_t{0}) == flow.valid.end()) {
+    return std::nullopt;  // no gap
   }
-  if (first_valid == n) return flow;  // nothing measured: no edges
+  const auto first_valid = static_cast<std::size_t>(first - flow.valid.begin());
   const double step_deg = 360.0 / static_cast<double>(n);
   const auto max_run = static_cast<std::size_t>(std::floor(params_.gap_fill_max_deg / step_deg));
   const std::size_t edge = std::max<std::size_t>(
       1, static_cast<std::size_t>(std::lround(params_.gap_fill_edge_deg / step_deg)));
-  CircleFlow out = flow;
+  std::optional<CircleFlow> out;
   // Walk the circle once from a measured sample; each run of unmeasured samples is
   // bounded by measured ones.
   std::size_t k = 0;
@@ -146,8 +131,9 @@ CircleFlow MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) const {
       if (params_.gap_fill_max_gain > 0.0 && !(fit.Gain(a) <= params_.gap_fill_max_gain)) {
         continue;
       }
-      out.flow_rad_per_s[s] = std::sin(a) * (fit.p * std::cos(a) + fit.q * std::sin(a));
-      out.valid[s] = 1;
+      if (!out) out = flow;
+      out->flow_rad_per_s[s] = std::sin(a) * (fit.p * std::cos(a) + fit.q * std::sin(a));
+      out->valid[s] = 1;
     }
   }
   return out;

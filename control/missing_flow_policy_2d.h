@@ -8,6 +8,8 @@
 /// steer on when nothing usable is left. Stateless: every decision is a function of
 /// the step's flow, its fit and the believed wall (control/wall_estimator_2d.h). docs/closed-loop.md, "The missing-flow policy".
 
+#include <optional>
+
 #include "control/wall_estimator_2d.h"
 #include "control/wall_law_2d.h"
 
@@ -68,13 +70,14 @@ class MissingFlowPolicy2D {
   /// Throws std::invalid_argument naming the first bad parameter and its value.
   explicit MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params);
 
-  /// `flow` with every gap FillGaps's rule accepts filled by the plane through its
-  /// edges (and marked valid); `flow` itself when gap filling is off. A gap is kept
-  /// unmeasured if it is wider than gap_fill_max_deg, if the fitted plane does not lie
-  /// in front of every bearing of the gap and of its edges (the edges are then not on
-  /// one surface), or if the fit is degenerate. The fill is exact for a plane and needs
-  /// no speed: flow is v / distance and the plane's distance scales with v.
-  CircleFlow FillGaps(const CircleFlow& flow) const;
+  /// `flow` with every gap that the rule below accepts filled by the plane through its
+  /// edges (and marked valid); nullopt when nothing was filled (gap filling off, no gap,
+  /// or none accepted), so that the caller goes on with `flow` itself, uncopied. A gap is
+  /// kept unmeasured if it is wider than gap_fill_max_deg, if the fitted plane does not
+  /// lie in front of every bearing of the gap and of its edges (the edges are then not
+  /// on one surface), or if the fit is degenerate. The fill is exact for a plane and
+  /// needs no speed: flow is v / distance and the plane's distance scales with v.
+  std::optional<CircleFlow> FillGaps(const CircleFlow& flow) const;
 
   /// Eq (1) by antipode_policy (the believed wall's heading when `belief` is valid).
   ExtendedFlow Kappa(const CircleFlow& flow, const WallBelief2D& belief) const;

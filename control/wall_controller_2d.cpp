@@ -1,5 +1,6 @@
 #include "control/wall_controller_2d.h"
 
+#include <optional>
 #include <stdexcept>
 
 #include "control/single_wall.h"
@@ -58,7 +59,8 @@ bool WallController2D::TakesFit(const Command2D& command) {
 
 Command2D WallController2D::Command(const CircleFlow& measured,
                                      const WallBelief2D& belief) const {
-  const CircleFlow flow = policy_.FillGaps(measured);
+  const std::optional<CircleFlow> filled = policy_.FillGaps(measured);
+  const CircleFlow& flow = filled ? *filled : measured;
   const BearingGrid& grid = flow.grid;
   const ExtendedFlow ext = policy_.Kappa(flow, belief);
   const SingleWallFit fit = FitSingleWall(grid, ext);

@@ -248,6 +248,11 @@ TEST(MissingFlowPolicy2D, BadParametersThrowNamingThem) {
   EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument);
 }
 
+// What the controller steers on: the filled flow, or `flow` itself when nothing was filled.
+CircleFlow Filled(const MissingFlowPolicy2D& policy, const CircleFlow& flow) {
+  return policy.FillGaps(flow).value_or(flow);
+}
+
 // Translational flow at the bearings of `grid` for a vehicle at the origin moving at
 // v along +x inside the axis-aligned box x in [x0, x1], y in [y0, y1] (x0 < 0 < x1,
 // y0 < 0 < y1): v sin a / range, the range cast to the nearest box wall.
@@ -288,7 +293,7 @@ TEST(MissingFlowPolicy2D, GapFillingRestoresThePlaneThroughTheGapsEdges) {
           }
           if (!sees) continue;
           for (std::size_t j = 0; j < len; ++j) f.valid[(begin + j) % grid.size()] = 0;
-          const CircleFlow g = policy.FillGaps(f);
+          const CircleFlow g = Filled(policy, f);
           ++filled_runs;
           for (std::size_t i = 0; i < grid.size(); ++i) {
             ASSERT_EQ(g.valid[i], 1) << theta << " " << mu << " " << begin << " " << i;
@@ -326,7 +331,7 @@ TEST(MissingFlowPolicy2D, ATexturelessStretchOfTheWallAheadIsRestoredAndCommande
   p.policy.gap_fill_max_deg = 170.0;
   p.policy.gap_fill_edge_deg = 9.0;
   const MissingFlowPolicy2D policy(p.policy);
-  const CircleFlow g = policy.FillGaps(f);
+  const CircleFlow g = Filled(policy, f);
   for (std::size_t i = 0; i < grid.size(); ++i) {
     ASSERT_EQ(g.valid[i], 1) << i;
     EXPECT_NEAR(g.flow_rad_per_s[i], truth.flow_rad_per_s[i], 1e-12) << i;
@@ -356,10 +361,10 @@ TEST(MissingFlowPolicy2D, TheGainBoundKeepsTheMiddleOfAGapWhoseEdgesAreGrazing) 
   for (std::size_t i = 5; i < 35; ++i) f.valid[i] = 0;
   MissingFlowPolicy2DParams pp;
   pp.gap_fill_max_deg = 170.0;
-  const CircleFlow all = MissingFlowPolicy2D(pp).FillGaps(f);
+  const CircleFlow all = Filled(MissingFlowPolicy2D(pp), f);
   EXPECT_EQ(all.valid, std::vector<std::uint8_t>(grid.size(), 1));
   pp.gap_fill_max_gain = 2.0;
-  const CircleFlow bounded = MissingFlowPolicy2D(pp).FillGaps(f);
+  const CircleFlow bounded = Filled(MissingFlowPolicy2D(pp), f);
   EXPECT_EQ(bounded.valid[5], 1);
   EXPECT_EQ(bounded.valid[6], 1);
   EXPECT_EQ(bounded.valid[8], 0);
@@ -381,26 +386,26 @@ TEST(MissingFlowPolicy2D, GapFillingKeepsWhatNoPlaneInFrontExplains) {
   // A run wider than the bound stays unmeasured.
   CircleFlow wide = SingleWallCircleFlow(grid, 0.0, 0.5);
   for (std::size_t i = 10; i < 31; ++i) wide.valid[i] = 0;  // 94.5 deg
-  EXPECT_EQ(policy.FillGaps(wide).valid, wide.valid);
+  EXPECT_EQ(Filled(policy, wide).valid, wide.valid);
   CircleFlow narrow = wide;
   narrow.valid[10] = 1;  // 90 deg
-  EXPECT_EQ(policy.FillGaps(narrow).valid, std::vector<std::uint8_t>(grid.size(), 1));
+  EXPECT_EQ(Filled(policy, narrow).valid, std::vector<std::uint8_t>(grid.size(), 1));
   // A run between measured zero flow (rays into open space): no plane is in front.
   CircleFlow open = SingleWallCircleFlow(grid, 0.0, 0.5);
   for (std::size_t i = 50; i < 60; ++i) open.valid[i] = 0;  // bearings 225-270 deg
-  EXPECT_EQ(policy.FillGaps(open).valid, open.valid);
+  EXPECT_EQ(Filled(policy, open).valid, open.valid);
   // Edges on two surfaces that no plane in front joins: the wall on the left at
   // 1 m and, across the gap, flow of the opposite sign (the edge samples of the right
   // of the gap moved towards the front instead of the back).
   CircleFlow torn = SingleWallCircleFlow(grid, 0.0, 0.5);
   for (std::size_t i = 14; i < 26; ++i) torn.valid[i] = 0;
   for (std::size_t i = 26; i < 30; ++i) torn.flow_rad_per_s[i] = -torn.flow_rad_per_s[i];
-  EXPECT_EQ(policy.FillGaps(torn).valid, torn.valid);
+  EXPECT_EQ(Filled(policy, torn).valid, torn.valid);
   // Nothing measured, and gap filling off: the flow comes back as it was.
   CircleFlow none(grid.size());
   none.valid.assign(grid.size(), 0);
-  EXPECT_EQ(policy.FillGaps(none).valid, none.valid);
-  EXPECT_EQ(MissingFlowPolicy2D(MissingFlowPolicy2DParams{}).FillGaps(wide).valid, wide.valid);
+  EXPECT_EQ(Filled(policy, none).valid, none.valid);
+  EXPECT_EQ(Filled(MissingFlowPolicy2D(MissingFlowPolicy2DParams{}), wide).valid, wide.valid);
 }
 
 }  // namespace
