@@ -3,6 +3,7 @@
 #include "render/image_io.h"
 #include "worlds/child_process.h"
 #include "worlds/limits.h"
+#include "worlds/whole_file_io.h"
 
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
@@ -370,6 +371,7 @@ void ImportInProcess(const std::string& path, const std::string& ext, const Eige
                      std::vector<render::Mesh>& meshes, std::vector<render::Material>& materials,
                      std::vector<std::string>& warnings) {
   Assimp::Importer importer;
+  importer.SetIOHandler(new WholeFileIOSystem());  // the importer owns and deletes it
   KeepOnlyReadersOf(importer, path, ext);
   // Keep points and lines out of the output; they have nothing to hit.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
