@@ -265,7 +265,14 @@ void CheckDeclaredCounts(const std::string& path, const std::string& ext) {
         break;
       }
       std::string count;
-      if (kw == "element" && words >> name >> count) {
+      if (kw == "element") {
+        // An element without a name and a count ("element 500370136", fuzz_mesh) made
+        // assimp 5.2 grow past 5 GB on a 2 KB file until the deadline stopped it.
+        if (!(words >> name >> count)) {
+          throw std::runtime_error(path + ": PLY header line " + std::to_string(i + 1) +
+                                   ": an element needs a name and a count ('element NAME "
+                                   "COUNT')");
+        }
         // A count that is not a whole number ("element 770136 2.802455", fuzz_mesh)
         // kept assimp 5.2 busy for 12 s on a 3 KB file before it refused it.
         if (count.find_first_not_of("0123456789") != std::string::npos) {

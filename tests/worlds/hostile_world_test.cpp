@@ -59,6 +59,16 @@ TEST_F(HostileWorld, PlyElementCountThatIsNotAWholeNumberIsRefused) {
               path + ": PLY header line 5");
 }
 
+TEST_F(HostileWorld, PlyElementWithoutACountIsRefusedBeforeAssimpGrowsOnIt) {
+  // A fuzzer finding (tests/fuzz/corpus/mesh/ply_element_without_count): on this
+  // header assimp 5.2 grew past 5 GB until the importer's deadline (21 s) stopped it.
+  const std::string path = Write("nocount.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                 "property float y\nproperty float z\nelement 500370136\n"
+                                 "end_header\n0 0 0\n1 0 0\n0 1 0\n");
+  ExpectError(path, "an element needs a name and a count", path + ": PLY header line 7");
+}
+
 TEST_F(HostileWorld, PlyEndHeaderGluedToOtherBytesIsRefusedBeforeAssimpSpinsOnIt) {
   // A fuzzer finding (tests/fuzz/corpus/mesh/ply_end_header_glued): assimp does
   // not take "end_header\x06..." for the end of the header and never returns.
