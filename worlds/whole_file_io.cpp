@@ -22,25 +22,25 @@ std::size_t BytesIOStream::Read(void* buffer, std::size_t size, std::size_t coun
 }
 
 aiReturn BytesIOStream::Seek(std::size_t offset, aiOrigin origin) {
-  // fseek takes a signed offset; assimp passes it as size_t, so a step back
-  // from the current position or the end arrives as a huge unsigned value.
-  const auto signed_offset = static_cast<std::ptrdiff_t>(offset);
-  std::ptrdiff_t base = 0;
+  std::size_t base = 0;
   switch (origin) {
     case aiOrigin_SET: base = 0; break;
-    case aiOrigin_CUR: base = static_cast<std::ptrdiff_t>(position_); break;
-    case aiOrigin_END: base = static_cast<std::ptrdiff_t>(bytes_.size()); break;
+    case aiOrigin_CUR: base = position_; break;
+    case aiOrigin_END: base = bytes_.size(); break;
     default: return AI_FAILURE;
   }
-  if (origin == aiOrigin_SET && offset > static_cast<std::size_t>(
-                                             std::numeric_limits<std::ptrdiff_t>::max())) {
-    return AI_FAILURE;
+  // fseek takes a signed offset; assimp passes it as size_t, so a step back
+  // arrives as a huge unsigned value (unsigned negation gives its length).
+  if (static_cast<std::ptrdiff_t>(offset) < 0) {
+    const std::size_t back = std::size_t{0} - offset;
+    if (back > base) return AI_FAILURE;
+    position_ = base - back;
+  } else {
+    if (offset > static_cast<std::size_t>(std::numeric_limits<std::ptrdiff_t>::max()) - base) {
+      return AI_FAILURE;
+    }
+    position_ = base + offset;
   }
-  if (signed_offset < 0 ? base < -signed_offset
-                        : base > std::numeric_limits<std::ptrdiff_t>::max() - signed_offset) {
-    return AI_FAILURE;
-  }
-  position_ = static_cast<std::size_t>(base + signed_offset);
   return AI_SUCCESS;
 }
 
