@@ -33,6 +33,8 @@ MissingFlowPolicy2D::MissingFlowPolicy2D(const MissingFlowPolicy2DParams& params
         "gap_fill_max_gain", params.gap_fill_max_gain, ">= 0");
   check(params.gap_fill_edge_deg > 0.0 && std::isfinite(params.gap_fill_edge_deg),
         "gap_fill_edge_deg", params.gap_fill_edge_deg, "positive");
+  check(params.gap_fill_skip_deg >= 0.0 && std::isfinite(params.gap_fill_skip_deg),
+        "gap_fill_skip_deg", params.gap_fill_skip_deg, ">= 0");
 }
 
 namespace {
@@ -89,6 +91,7 @@ std::optional<CircleFlow> MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) 
   const auto max_run = static_cast<std::size_t>(std::floor(params_.gap_fill_max_deg / step_deg));
   const std::size_t edge = std::max<std::size_t>(
       1, static_cast<std::size_t>(std::lround(params_.gap_fill_edge_deg / step_deg)));
+  const auto skip = static_cast<std::size_t>(std::lround(params_.gap_fill_skip_deg / step_deg));
   std::optional<CircleFlow> out;
   // Walk the circle once from a measured sample; each run of unmeasured samples is
   // bounded by measured ones.
@@ -104,17 +107,20 @@ std::optional<CircleFlow> MissingFlowPolicy2D::FillGaps(const CircleFlow& flow) 
     const std::size_t begin = i;  // first unmeasured; the run is begin .. begin + len - 1
     k += len;
     if (len > max_run) continue;
+    // The edge samples of one side: the measured samples walking away from the run,
+    // passing over the first `skip` where the side has `edge` more beyond them.
     std::vector<std::size_t> idx;
-    for (std::size_t j = 1; j <= edge; ++j) {  // before the run
-      const std::size_t s = (begin + n - j) % n;
-      if (!flow.valid[s]) break;
-      idx.push_back(s);
-    }
-    for (std::size_t j = 0; j < edge; ++j) {  // after it
-      const std::size_t s = (begin + len + j) % n;
-      if (!flow.valid[s]) break;
-      idx.push_back(s);
-    }
+    const auto add_side = [&](std::size_t boundary, bool before) {
+      const auto at = [&](std::size_t j) {
+        return before ? (boundary + n - j) % n : (boundary + j) % n;
+      };
+      std::size_t measured = 0;
+      while (measured < skip + edge && measured < n && flow.valid[at(measured)]) ++measured;
+      const std::size_t from = measured >= skip + edge ? skip : 0;
+      for (std::size_t j = from; j < std::min(measured, from + edge); ++j) idx.push_back(at(j));
+    };
+    add_side((begin + n - 1) % n, true);  // from the sample just before the run, back
+    add_side((begin + len) % n, false);   // from the sample just after it, on
     PlaneFit fit;
     if (!FitPlane(flow, idx, &fit)) continue;
     const auto in_front = [&](std::size_t s) {

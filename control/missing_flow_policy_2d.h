@@ -56,6 +56,12 @@ struct MissingFlowPolicy2DParams {
   /// The measured samples either side of a gap the plane is fitted to, degrees (at
   /// least one sample a side). > 0.
   double gap_fill_edge_deg = 9.0;
+  /// The measured samples within this many degrees of a gap are passed over when the
+  /// plane is fitted to its edges, where a side has that many and gap_fill_edge_deg more
+  /// (a side shorter than that gives its samples from the gap on). A camera's flow at a
+  /// gap's boundary comes from a matching window that reaches into the gap, across the
+  /// edge between two surfaces, and is the least reliable of the run. 0: none. >= 0.
+  double gap_fill_skip_deg = 0.0;
   /// A bearing of a gap is filled only where the plane's flow there is known to within
   /// this many times one edge sample's noise: sqrt(b^T G^-1 b) <= gap_fill_max_gain,
   /// b = (sin a cos a, sin^2 a) and G the Gram matrix of the edge samples (a wide gap

@@ -26,8 +26,8 @@ struct SimArgs {
                       preset = "auto", max_triangles;
   // Expert overrides of the preset; empty: the preset's value.
   std::string antipode_policy, limit_mu_drop, lambda_on_regulated_mu, far_fit_ratio,
-      side_hold_coverage, side_switch_ratio, gap_fill, gap_fill_edge, gap_fill_gain, no_data,
-      belief_filter, belief_min_coverage, looming_reflex;
+      side_hold_coverage, side_switch_ratio, gap_fill, gap_fill_edge, gap_fill_skip, gap_fill_gain,
+      no_data, belief_filter, belief_min_coverage, looming_reflex;
   bool no_distance_control = false, no_progress = false, no_map = false, video = false;
 };
 
@@ -64,6 +64,7 @@ void SetControllerOverrides(const SimArgs& a, loop::SimConfig* c) {
   c->side_switch_ratio = ParseOptional(a.side_switch_ratio, "--side-switch-ratio");
   c->gap_fill_max_deg = ParseOptional(a.gap_fill, "--gap-fill");
   c->gap_fill_edge_deg = ParseOptional(a.gap_fill_edge, "--gap-fill-edge");
+  c->gap_fill_skip_deg = ParseOptional(a.gap_fill_skip, "--gap-fill-skip");
   c->gap_fill_max_gain = ParseOptional(a.gap_fill_gain, "--gap-fill-gain");
   if (!a.no_data.empty()) c->no_data = loop::ParseNoDataAction(a.no_data, "--no-data");
   c->belief_filter = ParseOnOff(a.belief_filter, "--belief-filter");
@@ -195,6 +196,10 @@ void AddControllerOverrides(CLI::App* sub, SimArgs* a) {
   sub->add_option("--gap-fill-edge", a->gap_fill_edge,
                   std::string(expert) + "the measured bearings either side of a gap the plane is "
                   "fitted to (degrees, both presets 9)");
+  sub->add_option("--gap-fill-skip", a->gap_fill_skip,
+                  std::string(expert) + "pass over the measured bearings this near a gap when "
+                  "fitting its plane, where a side has enough beyond them (degrees, both "
+                  "presets 0)");
   sub->add_option("--gap-fill-gain", a->gap_fill_gain,
                   std::string(expert) + "fill a gap's bearing only where the plane's flow is known "
                   "to within this many times one edge sample's noise (0 = no bound)");

@@ -202,6 +202,7 @@ control::WallController2DParams ControllerParams(const SimConfig& c) {
   f.no_data = c.no_data.value_or(f.no_data);
   f.gap_fill_max_deg = c.gap_fill_max_deg.value_or(f.gap_fill_max_deg);
   f.gap_fill_edge_deg = c.gap_fill_edge_deg.value_or(f.gap_fill_edge_deg);
+  f.gap_fill_skip_deg = c.gap_fill_skip_deg.value_or(f.gap_fill_skip_deg);
   f.gap_fill_max_gain = c.gap_fill_max_gain.value_or(f.gap_fill_max_gain);
   control::WallEstimator2DParams& e = p.estimator;
   e.belief_filter = c.belief_filter.value_or(e.belief_filter);
@@ -221,6 +222,7 @@ void AddControllerJson(const SimConfig& c, nlohmann::ordered_json& j) {
   j["no_data"] = NoDataActionName(p.policy.no_data);
   j["gap_fill_max_deg"] = p.policy.gap_fill_max_deg;
   j["gap_fill_edge_deg"] = p.policy.gap_fill_edge_deg;
+  j["gap_fill_skip_deg"] = p.policy.gap_fill_skip_deg;
   j["gap_fill_max_gain"] = p.policy.gap_fill_max_gain;
   j["belief_filter"] = p.estimator.belief_filter;
   j["belief_min_coverage"] = p.estimator.belief_min_coverage;
@@ -249,6 +251,10 @@ void ValidateSimConfig(const SimConfig& c) {
   if (c.gap_fill_edge_deg && !(*c.gap_fill_edge_deg > 0.0 && *c.gap_fill_edge_deg <= 90.0)) {
     throw std::invalid_argument(fmt::format("--gap-fill-edge: must be in (0, 90] degrees, got {}",
                                             *c.gap_fill_edge_deg));
+  }
+  if (c.gap_fill_skip_deg && !(*c.gap_fill_skip_deg >= 0.0 && *c.gap_fill_skip_deg <= 90.0)) {
+    throw std::invalid_argument(fmt::format("--gap-fill-skip: must be in [0, 90] degrees, got {}",
+                                            *c.gap_fill_skip_deg));
   }
   if (c.gap_fill_max_gain) RequireNonNegative(*c.gap_fill_max_gain, "--gap-fill-gain");
   if (c.sensor != "ideal" && c.sensor != "rendered") {

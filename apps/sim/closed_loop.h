@@ -67,6 +67,7 @@ struct SimConfig {
   std::optional<double> side_switch_ratio;
   std::optional<double> gap_fill_max_deg;
   std::optional<double> gap_fill_edge_deg;
+  std::optional<double> gap_fill_skip_deg;
   std::optional<double> gap_fill_max_gain;
   std::optional<control::NoDataAction> no_data;
   std::optional<bool> belief_filter;

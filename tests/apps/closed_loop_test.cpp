@@ -190,6 +190,10 @@ TEST(ClosedLoop, BadControllerOptionsNameTheOption) {
   EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_max_deg = 180.0; }), HasSubstr("--gap-fill"));
   EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_edge_deg = 0.0; }),
               HasSubstr("--gap-fill-edge"));
+  EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_skip_deg = -4.5; }),
+              HasSubstr("--gap-fill-skip"));
+  EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_skip_deg = NAN; }),
+              HasSubstr("--gap-fill-skip"));
   EXPECT_THAT(message([](SimConfig& c) { c.gap_fill_max_gain = -1.0; }),
               HasSubstr("--gap-fill-gain"));
   EXPECT_THROW(ParseAntipodePolicy("one-sided", "--antipode-policy"), std::invalid_argument);

@@ -246,6 +246,11 @@ TEST(MissingFlowPolicy2D, BadParametersThrowNamingThem) {
   p = {};
   p.gap_fill_max_gain = -1.0;
   EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument);
+  for (const double skip : {-4.5, std::numeric_limits<double>::quiet_NaN()}) {
+    p = {};
+    p.gap_fill_skip_deg = skip;
+    EXPECT_THROW(MissingFlowPolicy2D{p}, std::invalid_argument) << skip;
+  }
 }
 
 // What the controller steers on: the filled flow, or `flow` itself when nothing was filled.
@@ -305,6 +310,64 @@ TEST(MissingFlowPolicy2D, GapFillingRestoresThePlaneThroughTheGapsEdges) {
     }
   }
   EXPECT_GT(filled_runs, 100);
+}
+
+TEST(MissingFlowPolicy2D, GapFillSkipPassesOverTheSamplesNextToTheGap) {
+  // A camera's flow at a gap's boundary comes from a matching window reaching across
+  // the edge into the gap: here the sample either side of a 12-bearing gap in one wall
+  // carries 0.3 of the wall's flow (a farther surface's). With gap_fill_skip_deg of
+  // one bearing (4.5 deg) the plane is fitted to the two samples beyond it on each
+  // side and is the wall again; without, the fill is off by more than a tenth. A side
+  // with fewer than skip + edge measured samples gives its samples from the gap on:
+  // then skip changes nothing.
+  const BearingGrid grid(80);
+  const double theta = 0.4, mu = 1.5;
+  const std::size_t begin = 14, len = 12;
+  CircleFlow f = SingleWallCircleFlow(grid, theta, mu);
+  for (std::size_t j = 0; j < len; ++j) f.valid[begin + j] = 0;
+  for (const std::size_t s : {begin - 1, begin + len}) f.flow_rad_per_s[s] *= 0.3;
+  MissingFlowPolicy2DParams pp;
+  pp.gap_fill_max_deg = 170.0;
+  const CircleFlow without = Filled(MissingFlowPolicy2D(pp), f);
+  pp.gap_fill_skip_deg = 4.5;
+  const CircleFlow with = Filled(MissingFlowPolicy2D(pp), f);
+  double worst_without = 0.0;
+  for (std::size_t j = 0; j < len; ++j) {
+    const std::size_t i = begin + j;
+    const double truth = SingleWallFlow(grid.alpha_rad(i), theta, mu);
+    ASSERT_EQ(with.valid[i], 1) << i;
+    EXPECT_NEAR(with.flow_rad_per_s[i], truth, 1e-12 * mu) << i;
+    if (without.valid[i]) {
+      worst_without = std::max(worst_without, std::abs(without.flow_rad_per_s[i] - truth));
+    }
+  }
+  EXPECT_GT(worst_without, 0.1 * mu);
+  // Short sides: only two measured samples after the gap (then another gap), so that
+  // side is read from its boundary, as without skipping.
+  CircleFlow g = SingleWallCircleFlow(grid, theta, mu);
+  for (std::size_t j = 0; j < len; ++j) g.valid[begin + j] = 0;
+  g.valid[begin + len + 2] = 0;
+  g.flow_rad_per_s[begin - 1] *= 0.3;
+  const CircleFlow short_with = Filled(MissingFlowPolicy2D(pp), g);
+  pp.gap_fill_skip_deg = 0.0;
+  const CircleFlow short_without = Filled(MissingFlowPolicy2D(pp), g);
+  for (std::size_t j = 0; j < len; ++j) {
+    const std::size_t i = begin + j;
+    ASSERT_EQ(short_with.valid[i], 1) << i;
+    EXPECT_NE(short_with.flow_rad_per_s[i], short_without.flow_rad_per_s[i])
+        << "the long side skips";
+  }
+  // With both sides short the gap's fill is the same bit for bit (the one-bearing
+  // gaps that shorten them have long far sides of their own).
+  g.valid[begin - 3] = 0;
+  pp.gap_fill_skip_deg = 4.5;
+  const CircleFlow both_short_with = Filled(MissingFlowPolicy2D(pp), g);
+  pp.gap_fill_skip_deg = 0.0;
+  const CircleFlow both_short_without = Filled(MissingFlowPolicy2D(pp), g);
+  for (std::size_t j = 0; j < len; ++j) {
+    EXPECT_EQ(both_short_with.flow_rad_per_s[begin + j],
+              both_short_without.flow_rad_per_s[begin + j]) << begin + j;
+  }
 }
 
 TEST(MissingFlowPolicy2D, ATexturelessStretchOfTheWallAheadIsRestoredAndCommandedOn) {
