@@ -342,8 +342,8 @@ TEST(MissingFlowPolicy2D, GapFillSkipPassesOverTheSamplesNextToTheGap) {
     }
   }
   EXPECT_GT(worst_without, 0.1 * mu);
-  // Short sides: only two measured samples after the gap (then another gap), so that
-  // side is read from its boundary, as without skipping.
+  // One side short: only two measured samples after the gap (then another gap). The
+  // long side before it still passes over its corrupted boundary sample.
   CircleFlow g = SingleWallCircleFlow(grid, theta, mu);
   for (std::size_t j = 0; j < len; ++j) g.valid[begin + j] = 0;
   g.valid[begin + len + 2] = 0;
